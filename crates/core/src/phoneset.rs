@@ -1,0 +1,697 @@
+//! Phone sets as data: each alphabet is one table that maps its labels into the internal set.
+//!
+//! The tables are plain `(label, mapping)` rows. Conversion of a whole label sequence (TIMIT's
+//! closures joining their stop, multi-phone labels splitting their time, silence aliases,
+//! automatic detection of the alphabet, `--lenient`) lives in [`convert`].
+
+use crate::cut::{Alphabet, PhoneCut, TIME_EPSILON};
+use crate::{Error, Location, Phone};
+
+use Phone::*;
+
+/// What one label of an alphabet stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mapped {
+    /// One or more phones; several share the label's time equally.
+    Phones(&'static [Phone]),
+    /// A TIMIT stop closure. It joins the stop or affricate that follows it (the lips or tongue
+    /// are already closed), and stands for its own stop when none follows.
+    Closure(Phone),
+}
+
+/// Rows of one alphabet's table.
+type Table = &'static [(&'static str, Mapped)];
+
+const fn p(phones: &'static [Phone]) -> Mapped {
+    Mapped::Phones(phones)
+}
+
+/// Labels that mean silence in every alphabet: what HTK, MFA, Sphinx, MBROLA, Festival and Praat
+/// write for pauses, noise and empty intervals.
+const SILENCE: &[&str] = &[
+    "", "pau", "sil", "sp", "spn", "h#", "#", "_", "<sil>", "<s>", "</s>", "sil0", "silence",
+];
+
+/// TIMIT's 61 labels, folded as METHOD.md section 2 says.
+const TIMIT: Table = &[
+    ("b", p(&[B])),
+    ("d", p(&[D])),
+    ("g", p(&[G])),
+    ("p", p(&[P])),
+    ("t", p(&[T])),
+    ("k", p(&[K])),
+    ("bcl", Mapped::Closure(B)),
+    ("dcl", Mapped::Closure(D)),
+    ("gcl", Mapped::Closure(G)),
+    ("pcl", Mapped::Closure(P)),
+    ("tcl", Mapped::Closure(T)),
+    ("kcl", Mapped::Closure(K)),
+    ("dx", p(&[D])),
+    ("q", p(&[Pau])),
+    ("jh", p(&[Jh])),
+    ("ch", p(&[Ch])),
+    ("s", p(&[S])),
+    ("sh", p(&[Sh])),
+    ("z", p(&[Z])),
+    ("zh", p(&[Zh])),
+    ("f", p(&[F])),
+    ("th", p(&[Th])),
+    ("v", p(&[V])),
+    ("dh", p(&[Dh])),
+    ("m", p(&[M])),
+    ("n", p(&[N])),
+    ("ng", p(&[Ng])),
+    ("em", p(&[M])),
+    ("en", p(&[N])),
+    ("eng", p(&[Ng])),
+    ("nx", p(&[N])),
+    ("l", p(&[L])),
+    ("r", p(&[R])),
+    ("w", p(&[W])),
+    ("y", p(&[Y])),
+    ("hh", p(&[Hh])),
+    ("hv", p(&[Hh])),
+    ("el", p(&[L])),
+    ("iy", p(&[Iy])),
+    ("ih", p(&[Ih])),
+    ("eh", p(&[Eh])),
+    ("ey", p(&[Ey])),
+    ("ae", p(&[Ae])),
+    ("aa", p(&[Aa])),
+    ("aw", p(&[Aw])),
+    ("ay", p(&[Ay])),
+    ("ah", p(&[Ah])),
+    ("ao", p(&[Ao])),
+    ("oy", p(&[Oy])),
+    ("ow", p(&[Ow])),
+    ("uh", p(&[Uh])),
+    ("uw", p(&[Uw])),
+    ("ux", p(&[Uw])),
+    ("er", p(&[Er])),
+    ("ax", p(&[Ax])),
+    ("ix", p(&[Ih])),
+    ("axr", p(&[Er])),
+    ("ax-h", p(&[Ax])),
+    ("pau", p(&[Pau])),
+    ("epi", p(&[Pau])),
+    ("h#", p(&[Pau])),
+];
+
+/// X-SAMPA for American English, with the SAMPA-style labels of MBROLA's English voices
+/// (`r=`, `EI`, `AI`, `@U`, syllabic `n=`).
+const XSAMPA: Table = &[
+    ("A", p(&[Aa])),
+    ("A:", p(&[Aa])),
+    ("Q", p(&[Aa])),
+    ("{", p(&[Ae])),
+    ("a", p(&[Ae])),
+    ("V", p(&[Ah])),
+    ("6", p(&[Ax])),
+    ("O", p(&[Ao])),
+    ("O:", p(&[Ao])),
+    ("aU", p(&[Aw])),
+    ("@", p(&[Ax])),
+    ("aI", p(&[Ay])),
+    ("AI", p(&[Ay])),
+    ("E", p(&[Eh])),
+    ("e", p(&[Eh])),
+    ("3`", p(&[Er])),
+    ("@`", p(&[Er])),
+    ("r=", p(&[Er])),
+    ("3", p(&[Er])),
+    ("3:", p(&[Er])),
+    ("eI", p(&[Ey])),
+    ("EI", p(&[Ey])),
+    ("I", p(&[Ih])),
+    ("I\\", p(&[Ih])),
+    ("1", p(&[Ih])),
+    ("i", p(&[Iy])),
+    ("i:", p(&[Iy])),
+    ("oU", p(&[Ow])),
+    ("@U", p(&[Ow])),
+    ("o", p(&[Ow])),
+    ("o:", p(&[Ow])),
+    ("OI", p(&[Oy])),
+    ("U", p(&[Uh])),
+    ("u", p(&[Uw])),
+    ("u:", p(&[Uw])),
+    ("}", p(&[Uw])),
+    ("b", p(&[B])),
+    ("tS", p(&[Ch])),
+    ("d", p(&[D])),
+    ("4", p(&[D])),
+    ("D", p(&[Dh])),
+    ("f", p(&[F])),
+    ("g", p(&[G])),
+    ("h", p(&[Hh])),
+    ("dZ", p(&[Jh])),
+    ("k", p(&[K])),
+    ("x", p(&[K])),
+    ("l", p(&[L])),
+    ("5", p(&[L])),
+    ("l=", p(&[L])),
+    ("m", p(&[M])),
+    ("m=", p(&[M])),
+    ("n", p(&[N])),
+    ("n=", p(&[N])),
+    ("N", p(&[Ng])),
+    ("p", p(&[P])),
+    ("r\\", p(&[R])),
+    ("r", p(&[R])),
+    ("s", p(&[S])),
+    ("S", p(&[Sh])),
+    ("t", p(&[T])),
+    ("?", p(&[T])),
+    ("T", p(&[Th])),
+    ("v", p(&[V])),
+    ("w", p(&[W])),
+    ("j", p(&[Y])),
+    ("z", p(&[Z])),
+    ("Z", p(&[Zh])),
+];
+
+/// eSpeak NG's phoneme mnemonics for its English voices (`espeak-ng -x`), stress marks removed.
+const ESPEAK: Table = &[
+    ("a", p(&[Ae])),
+    ("a#", p(&[Ax])),
+    ("aa", p(&[Aa])),
+    ("A:", p(&[Aa])),
+    ("A", p(&[Aa])),
+    ("0", p(&[Aa])),
+    ("A@", p(&[Aa, R])),
+    ("@", p(&[Ax])),
+    ("@2", p(&[Ax])),
+    ("@5", p(&[Ax])),
+    ("@L", p(&[Ax, L])),
+    ("3", p(&[Er])),
+    ("3:", p(&[Er])),
+    ("@r", p(&[Er])),
+    ("E", p(&[Eh])),
+    ("e", p(&[Eh])),
+    ("e@", p(&[Eh, R])),
+    ("I", p(&[Ih])),
+    ("I2", p(&[Ih])),
+    ("I#", p(&[Ih])),
+    ("i", p(&[Iy])),
+    ("i:", p(&[Iy])),
+    ("i@", p(&[Ih])),
+    ("i@3", p(&[Ih, R])),
+    ("O:", p(&[Ao])),
+    ("O", p(&[Ao])),
+    ("O@", p(&[Ao, R])),
+    ("o@", p(&[Ao, R])),
+    ("V", p(&[Ah])),
+    ("U", p(&[Uh])),
+    ("U@", p(&[Uh, R])),
+    ("u:", p(&[Uw])),
+    ("u", p(&[Uw])),
+    ("aI", p(&[Ay])),
+    ("aI@", p(&[Ay, Er])),
+    ("aI3", p(&[Ay, Er])),
+    ("aU", p(&[Aw])),
+    ("aU@", p(&[Aw, Er])),
+    ("aU3", p(&[Aw, Er])),
+    ("eI", p(&[Ey])),
+    ("OI", p(&[Oy])),
+    ("oU", p(&[Ow])),
+    ("o:", p(&[Ow])),
+    ("@U", p(&[Ow])),
+    ("p", p(&[P])),
+    ("b", p(&[B])),
+    ("t", p(&[T])),
+    ("t#", p(&[T])),
+    ("d", p(&[D])),
+    ("k", p(&[K])),
+    ("g", p(&[G])),
+    ("f", p(&[F])),
+    ("v", p(&[V])),
+    ("T", p(&[Th])),
+    ("D", p(&[Dh])),
+    ("s", p(&[S])),
+    ("z", p(&[Z])),
+    ("S", p(&[Sh])),
+    ("Z", p(&[Zh])),
+    ("h", p(&[Hh])),
+    ("x", p(&[K])),
+    ("C", p(&[Hh])),
+    ("m", p(&[M])),
+    ("n", p(&[N])),
+    ("n-", p(&[N])),
+    ("m-", p(&[M])),
+    ("N", p(&[Ng])),
+    ("l", p(&[L])),
+    ("l-", p(&[L])),
+    ("r", p(&[R])),
+    ("r-", p(&[R])),
+    ("w", p(&[W])),
+    ("j", p(&[Y])),
+    ("tS", p(&[Ch])),
+    ("dZ", p(&[Jh])),
+    ("?", p(&[T])),
+];
+
+/// IPA for American and British English. Stress marks, tie bars and the syllabic mark are removed
+/// before lookup.
+const IPA: Table = &[
+    ("ɑ", p(&[Aa])),
+    ("ɑː", p(&[Aa])),
+    ("ɒ", p(&[Aa])),
+    ("æ", p(&[Ae])),
+    ("a", p(&[Ae])),
+    ("ʌ", p(&[Ah])),
+    ("ɐ", p(&[Ax])),
+    ("ɔ", p(&[Ao])),
+    ("ɔː", p(&[Ao])),
+    ("oː", p(&[Ao])),
+    ("aʊ", p(&[Aw])),
+    ("ə", p(&[Ax])),
+    ("aɪ", p(&[Ay])),
+    ("ɛ", p(&[Eh])),
+    ("e", p(&[Eh])),
+    ("ɝ", p(&[Er])),
+    ("ɚ", p(&[Er])),
+    ("ɜ", p(&[Er])),
+    ("ɜː", p(&[Er])),
+    ("eɪ", p(&[Ey])),
+    ("ɪ", p(&[Ih])),
+    ("ᵻ", p(&[Ih])),
+    ("ɨ", p(&[Ih])),
+    ("i", p(&[Iy])),
+    ("iː", p(&[Iy])),
+    ("oʊ", p(&[Ow])),
+    ("əʊ", p(&[Ow])),
+    ("o", p(&[Ow])),
+    ("ɔɪ", p(&[Oy])),
+    ("ʊ", p(&[Uh])),
+    ("u", p(&[Uw])),
+    ("uː", p(&[Uw])),
+    ("b", p(&[B])),
+    ("tʃ", p(&[Ch])),
+    ("d", p(&[D])),
+    ("ɾ", p(&[D])),
+    ("ð", p(&[Dh])),
+    ("f", p(&[F])),
+    ("ɡ", p(&[G])),
+    ("g", p(&[G])),
+    ("h", p(&[Hh])),
+    ("dʒ", p(&[Jh])),
+    ("k", p(&[K])),
+    ("x", p(&[K])),
+    ("l", p(&[L])),
+    ("ɫ", p(&[L])),
+    ("m", p(&[M])),
+    ("n", p(&[N])),
+    ("ŋ", p(&[Ng])),
+    ("p", p(&[P])),
+    ("ɹ", p(&[R])),
+    ("r", p(&[R])),
+    ("s", p(&[S])),
+    ("ʃ", p(&[Sh])),
+    ("t", p(&[T])),
+    ("ʔ", p(&[T])),
+    ("θ", p(&[Th])),
+    ("v", p(&[V])),
+    ("w", p(&[W])),
+    ("j", p(&[Y])),
+    ("z", p(&[Z])),
+    ("ʒ", p(&[Zh])),
+];
+
+fn table(alphabet: Alphabet) -> Option<Table> {
+    match alphabet {
+        Alphabet::Timit => Some(TIMIT),
+        Alphabet::XSampa => Some(XSAMPA),
+        Alphabet::Espeak => Some(ESPEAK),
+        Alphabet::Ipa => Some(IPA),
+        Alphabet::Arpabet => None,
+    }
+}
+
+fn is_silence(label: &str) -> bool {
+    SILENCE.iter().any(|s| s.eq_ignore_ascii_case(label))
+        // Sphinx and HTK fillers: ++NOISE++, [NOISE], <sil>, +breath+.
+        || label.starts_with('+')
+        || label.starts_with('[')
+        || label.starts_with('<')
+}
+
+/// Removes what marks stress or joins symbols but names no phone: IPA stress marks, tie bars and
+/// the syllabic mark, eSpeak's stress and syllable marks.
+fn strip_marks(alphabet: Alphabet, label: &str) -> String {
+    match alphabet {
+        Alphabet::Ipa => label
+            .chars()
+            .filter(|c| !matches!(c, 'ˈ' | 'ˌ' | '‿' | '\u{361}' | '\u{35c}' | '\u{329}' | '.'))
+            .collect(),
+        Alphabet::Espeak => label
+            .chars()
+            .filter(|c| !matches!(c, '\'' | ',' | '%' | '=' | '!'))
+            .collect(),
+        _ => label.to_string(),
+    }
+}
+
+/// Looks one label up in one alphabet.
+pub fn lookup(alphabet: Alphabet, label: &str) -> Option<Mapped> {
+    const PAUSE: Mapped = Mapped::Phones(&[Pau]);
+    let label = label.trim();
+    if is_silence(label) {
+        return Some(PAUSE);
+    }
+    match table(alphabet) {
+        None => {
+            let phone = Phone::from_arpabet(label)?;
+            // ARPAbet has no `ax-h`, closures or flaps; those are TIMIT's.
+            Some(match phone {
+                Pau => PAUSE,
+                _ => Mapped::Phones(PHONE_SLICES[phone as usize]),
+            })
+        }
+        Some(rows) => {
+            let key = strip_marks(alphabet, label);
+            rows.iter().find(|row| row.0 == key).map(|row| row.1)
+        }
+    }
+}
+
+/// One single-phone slice per phone, so that ARPAbet lookups can hand out `&'static` slices.
+const PHONE_SLICES: [&[Phone]; 41] = [
+    &[Aa],
+    &[Ae],
+    &[Ah],
+    &[Ao],
+    &[Aw],
+    &[Ax],
+    &[Ay],
+    &[B],
+    &[Ch],
+    &[D],
+    &[Dh],
+    &[Eh],
+    &[Er],
+    &[Ey],
+    &[F],
+    &[G],
+    &[Hh],
+    &[Ih],
+    &[Iy],
+    &[Jh],
+    &[K],
+    &[L],
+    &[M],
+    &[N],
+    &[Ng],
+    &[Ow],
+    &[Oy],
+    &[P],
+    &[R],
+    &[S],
+    &[Sh],
+    &[T],
+    &[Th],
+    &[Uh],
+    &[Uw],
+    &[V],
+    &[W],
+    &[Y],
+    &[Z],
+    &[Zh],
+    &[Pau],
+];
+
+/// A labelled span as a reader found it, before its label is mapped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabelSpan {
+    /// The label as written.
+    pub label: String,
+    /// Start, in seconds.
+    pub start: f64,
+    /// End, in seconds.
+    pub end: f64,
+    /// The 1-based line it came from (0 when the format has no lines).
+    pub line: usize,
+}
+
+/// Something that was read but not quite right, and what was done about it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Warning {
+    /// Where.
+    pub at: Location,
+    /// What, and what was done.
+    pub message: String,
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}{}", self.at, self.message)
+    }
+}
+
+/// How labels are mapped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct MapOptions {
+    /// The alphabet, or `None` to detect it from the labels.
+    pub alphabet: Option<Alphabet>,
+    /// Map unknown labels (to the same label in another alphabet, else `pau`) with a warning,
+    /// instead of failing.
+    pub lenient: bool,
+}
+
+/// Labels mapped to phones.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Mapping {
+    /// The phone cuts, with the input line of each.
+    pub phones: Vec<(PhoneCut, usize)>,
+    /// The alphabet used.
+    pub alphabet: Alphabet,
+    /// What `--lenient` mapped.
+    pub warnings: Vec<Warning>,
+}
+
+fn mixed_case(spans: &[LabelSpan]) -> bool {
+    let upper = spans
+        .iter()
+        .any(|s| s.label.chars().any(|c| c.is_ascii_uppercase()));
+    let lower = spans
+        .iter()
+        .any(|s| s.label.chars().any(|c| c.is_ascii_lowercase()));
+    upper && lower
+}
+
+/// Picks the alphabet that maps every label; failing that, the one that maps the most.
+pub fn detect(spans: &[LabelSpan]) -> Alphabet {
+    let mut best = (Alphabet::Arpabet, 0usize);
+    for alphabet in Alphabet::ALL {
+        // ARPAbet is read case-insensitively, so a file that mixes cases (X-SAMPA's `S` and `s`)
+        // is not ARPAbet even when every label lowercases to an ARPAbet phone.
+        if alphabet == Alphabet::Arpabet && mixed_case(spans) {
+            continue;
+        }
+        let known = spans
+            .iter()
+            .filter(|s| lookup(alphabet, &s.label).is_some())
+            .count();
+        if known == spans.len() {
+            return alphabet;
+        }
+        if known > best.1 {
+            best = (alphabet, known);
+        }
+    }
+    best.0
+}
+
+/// Maps a reader's labelled spans to phone cuts.
+///
+/// - Each label is looked up in the chosen (or detected) alphabet.
+/// - A label that stands for several phones splits its time equally between them.
+/// - A TIMIT closure joins the stop or affricate right after it: the joined phone starts where
+///   the closure starts. A closure with no such stop after it stands for its own stop.
+/// - Unknown labels fail with the label and its line, or with `lenient`, are mapped with a warning.
+pub fn convert(spans: &[LabelSpan], options: MapOptions) -> Result<Mapping, Error> {
+    let alphabet = options.alphabet.unwrap_or_else(|| detect(spans));
+    let mut out = Mapping {
+        phones: Vec::with_capacity(spans.len()),
+        alphabet,
+        warnings: Vec::new(),
+    };
+    let mut pending_closure: Option<(Phone, f64, f64, usize)> = None;
+    for span in spans {
+        let mapped = match lookup(alphabet, &span.label) {
+            Some(m) => m,
+            None if options.lenient => {
+                let (mapped, how) = Alphabet::ALL
+                    .into_iter()
+                    .find_map(|a| lookup(a, &span.label).map(|m| (m, a.name())))
+                    .unwrap_or((Mapped::Phones(&[Pau]), "silence"));
+                out.warnings.push(Warning {
+                    at: Location::line(span.line),
+                    message: format!(
+                        "unknown {} phone '{}', read as {} ({how})",
+                        alphabet.name(),
+                        span.label,
+                        describe(mapped)
+                    ),
+                });
+                mapped
+            }
+            None => {
+                return Err(Error::UnknownPhone {
+                    label: span.label.clone(),
+                    alphabet: alphabet.name(),
+                    at: Location::line(span.line),
+                })
+            }
+        };
+        let mut start = span.start;
+        if let Some((own, c_start, c_end, c_line)) = pending_closure.take() {
+            let joins = matches!(mapped, Mapped::Phones([next]) if next.is_stop_or_affricate())
+                && (span.start - c_end).abs() <= TIME_EPSILON;
+            if joins {
+                start = c_start;
+            } else {
+                out.phones.push((PhoneCut::new(own, c_start, c_end), c_line));
+            }
+        }
+        match mapped {
+            Mapped::Closure(own) => {
+                pending_closure = Some((own, span.start, span.end, span.line));
+            }
+            Mapped::Phones(phones) => {
+                let n = phones.len() as f64;
+                let step = (span.end - start) / n;
+                for (i, &phone) in phones.iter().enumerate() {
+                    let s = start + step * i as f64;
+                    let e = if i + 1 == phones.len() {
+                        span.end
+                    } else {
+                        start + step * (i + 1) as f64
+                    };
+                    out.phones.push((PhoneCut::new(phone, s, e), span.line));
+                }
+            }
+        }
+    }
+    if let Some((own, c_start, c_end, c_line)) = pending_closure {
+        out.phones.push((PhoneCut::new(own, c_start, c_end), c_line));
+    }
+    Ok(out)
+}
+
+fn describe(mapped: Mapped) -> String {
+    match mapped {
+        Mapped::Phones(phones) => phones
+            .iter()
+            .map(|p| p.name())
+            .collect::<Vec<_>>()
+            .join(" "),
+        Mapped::Closure(p) => format!("the closure of {p}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spans(labels: &[&str]) -> Vec<LabelSpan> {
+        labels
+            .iter()
+            .enumerate()
+            .map(|(i, l)| LabelSpan {
+                label: l.to_string(),
+                start: i as f64 * 0.1,
+                end: (i + 1) as f64 * 0.1,
+                line: i + 1,
+            })
+            .collect()
+    }
+
+    fn phones(m: &Mapping) -> Vec<&'static str> {
+        m.phones.iter().map(|(c, _)| c.phone.name()).collect()
+    }
+
+    #[test]
+    fn timit_has_61_labels_and_folds_closures() {
+        assert_eq!(TIMIT.len(), 61);
+        let m = convert(
+            &spans(&["h#", "bcl", "b", "ix", "dcl", "jh", "tcl", "s", "q", "ax-h", "h#"]),
+            MapOptions {
+                alphabet: Some(Alphabet::Timit),
+                lenient: false,
+            },
+        )
+        .expect("maps");
+        assert_eq!(
+            phones(&m),
+            ["pau", "b", "ih", "jh", "t", "s", "pau", "ax", "pau"]
+        );
+        // The closure's time goes to the stop it joins.
+        let b = m.phones[1].0;
+        assert!((b.start - 0.1).abs() < 1e-9 && (b.end - 0.3).abs() < 1e-9);
+        // A closure with no stop after it stands for its own stop, over its own time.
+        let t = m.phones[4].0;
+        assert!((t.start - 0.6).abs() < 1e-9 && (t.end - 0.7).abs() < 1e-9);
+    }
+
+    #[test]
+    fn detection_tells_alphabets_apart() {
+        assert_eq!(detect(&spans(&["HH", "AY1", "D"])), Alphabet::Arpabet);
+        assert_eq!(detect(&spans(&["h#", "hv", "ay", "dcl", "d"])), Alphabet::Timit);
+        assert_eq!(detect(&spans(&["h", "aI", "d", "S"])), Alphabet::Espeak);
+        assert_eq!(detect(&spans(&["h", "AI", "d", "r="])), Alphabet::XSampa);
+        assert_eq!(detect(&spans(&["h", "aɪ", "d"])), Alphabet::Ipa);
+    }
+
+    #[test]
+    fn multi_phone_labels_split_their_time() {
+        let m = convert(
+            &spans(&["'ap", "@L"]),
+            MapOptions {
+                alphabet: Some(Alphabet::Espeak),
+                lenient: true,
+            },
+        )
+        .expect("maps");
+        assert_eq!(phones(&m), ["pau", "ax", "l"]);
+        assert_eq!(m.warnings.len(), 1);
+        let ax = m.phones[1].0;
+        assert!((ax.end - 0.15).abs() < 1e-9);
+    }
+
+    #[test]
+    fn unknown_labels_name_label_and_line() {
+        let e = convert(
+            &spans(&["aa", "zz"]),
+            MapOptions {
+                alphabet: Some(Alphabet::Arpabet),
+                lenient: false,
+            },
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "line 2: unknown ARPAbet phone 'zz' (use --lenient to map unknown labels)"
+        );
+        let m = convert(
+            &spans(&["aa", "zz"]),
+            MapOptions {
+                alphabet: Some(Alphabet::Arpabet),
+                lenient: true,
+            },
+        )
+        .expect("lenient");
+        assert_eq!(phones(&m), ["aa", "pau"]);
+        assert!(m.warnings[0].to_string().contains("line 2"));
+    }
+
+    #[test]
+    fn ipa_marks_are_ignored() {
+        for (label, phone) in [("ˈaɪ", Ay), ("t͡ʃ", Ch), ("n̩", N), ("ɡ", G)] {
+            assert_eq!(
+                lookup(Alphabet::Ipa, label),
+                Some(Mapped::Phones(PHONE_SLICES[phone as usize])),
+                "{label}"
+            );
+        }
+    }
+}
