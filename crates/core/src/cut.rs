@@ -213,7 +213,9 @@ pub fn check_span(start: f64, end: f64, at: impl Fn() -> Location) -> Result<(),
     const MAX_SECONDS: f64 = 7.0 * 24.0 * 3600.0;
     let bad = |message: String| Error::InvalidCuts { at: at(), message };
     if !start.is_finite() || !end.is_finite() {
-        return Err(bad(format!("time is not a finite number ({start} to {end})")));
+        return Err(bad(format!(
+            "time is not a finite number ({start} to {end})"
+        )));
     }
     if start < 0.0 {
         return Err(bad(format!("negative start time {start}")));

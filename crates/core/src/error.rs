@@ -161,6 +161,8 @@ mod tests {
             alphabet: "TIMIT",
             at: Location::line(3),
         };
-        assert!(e.to_string().starts_with("line 3: unknown TIMIT phone 'qq'"));
+        assert!(e
+            .to_string()
+            .starts_with("line 3: unknown TIMIT phone 'qq'"));
     }
 }

@@ -12,7 +12,9 @@ pub mod phoneset;
 
 pub use cut::{Alphabet, Cuts, Emotion, EmotionScope, PhoneCut, WordCut, TIME_EPSILON};
 pub use error::{Error, Location, Result};
-pub use frame::{strip_image, Animation, Eyes, Frame, Image, Keys, PhoneRecord, WordRecord, STRIP_LEN};
+pub use frame::{
+    strip_image, Animation, Eyes, Frame, Image, Keys, PhoneRecord, WordRecord, STRIP_LEN,
+};
 pub use keymap::{Key, KeyMap, KeySpec};
 pub use phone::{Manner, Phone};
 pub use phoneset::{LabelSpan, MapOptions, Mapped, Mapping, Warning};

@@ -550,7 +550,8 @@ pub fn convert(spans: &[LabelSpan], options: MapOptions) -> Result<Mapping, Erro
             if joins {
                 start = c_start;
             } else {
-                out.phones.push((PhoneCut::new(own, c_start, c_end), c_line));
+                out.phones
+                    .push((PhoneCut::new(own, c_start, c_end), c_line));
             }
         }
         match mapped {
@@ -573,7 +574,8 @@ pub fn convert(spans: &[LabelSpan], options: MapOptions) -> Result<Mapping, Erro
         }
     }
     if let Some((own, c_start, c_end, c_line)) = pending_closure {
-        out.phones.push((PhoneCut::new(own, c_start, c_end), c_line));
+        out.phones
+            .push((PhoneCut::new(own, c_start, c_end), c_line));
     }
     Ok(out)
 }
@@ -614,7 +616,9 @@ mod tests {
     fn timit_has_61_labels_and_folds_closures() {
         assert_eq!(TIMIT.len(), 61);
         let m = convert(
-            &spans(&["h#", "bcl", "b", "ix", "dcl", "jh", "tcl", "s", "q", "ax-h", "h#"]),
+            &spans(&[
+                "h#", "bcl", "b", "ix", "dcl", "jh", "tcl", "s", "q", "ax-h", "h#",
+            ]),
             MapOptions {
                 alphabet: Some(Alphabet::Timit),
                 lenient: false,
@@ -636,7 +640,10 @@ mod tests {
     #[test]
     fn detection_tells_alphabets_apart() {
         assert_eq!(detect(&spans(&["HH", "AY1", "D"])), Alphabet::Arpabet);
-        assert_eq!(detect(&spans(&["h#", "hv", "ay", "dcl", "d"])), Alphabet::Timit);
+        assert_eq!(
+            detect(&spans(&["h#", "hv", "ay", "dcl", "d"])),
+            Alphabet::Timit
+        );
         assert_eq!(detect(&spans(&["h", "aI", "d", "S"])), Alphabet::Espeak);
         assert_eq!(detect(&spans(&["h", "AI", "d", "r="])), Alphabet::XSampa);
         assert_eq!(detect(&spans(&["h", "aɪ", "d"])), Alphabet::Ipa);
