@@ -12,6 +12,15 @@ use xsheet_core::{Alphabet, Cuts, Error, PhoneCut, WordCut};
 
 // One module per format. Each defines a unit struct implementing both traits.
 // (Modules are added here by the files that implement them.)
+pub mod festival;
+pub mod htk;
+pub mod json;
+pub mod mbrola;
+pub mod sphinx;
+pub mod textgrid;
+pub mod timit;
+pub mod transcript;
+pub mod tsv;
 
 /// What a reader found, before labels are mapped to phones.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -182,6 +191,39 @@ pub fn read_str(
     finish(raw, options)
 }
 
+/// Reads a file of word timings (`--words`): any format's word spans, or, for a file with only
+/// one kind of span (a TIMIT `.wrd`, a Festival word file, the thesis's end-time list), its spans
+/// taken as words. Silence labels are dropped. Errors name the file and line.
+pub fn read_words_file(path: &Path, format: Option<&str>) -> Result<Vec<WordCut>, Error> {
+    let bytes = std::fs::read(path).map_err(|e| Error::from(e).in_file(path))?;
+    let text = decode_text(&bytes).map_err(|e| e.in_file(path))?;
+    let reader = reader_for(format, Some(path), &text).map_err(|e| e.in_file(path))?;
+    let raw = reader
+        .read(&text, &ReadOptions::default())
+        .map_err(|e| e.in_file(path))?;
+    let spans = if raw.words.is_empty() {
+        raw.phones
+    } else {
+        raw.words
+    };
+    let words: Vec<WordCut> = spans
+        .into_iter()
+        .filter(|s| {
+            !matches!(
+                phoneset::lookup(Alphabet::Arpabet, &s.label),
+                Some(phoneset::Mapped::Phones([xsheet_core::Phone::Pau]))
+            )
+        })
+        .map(|s| WordCut::new(s.label, s.start, s.end))
+        .collect();
+    let cuts = Cuts {
+        words,
+        ..Cuts::default()
+    };
+    cuts.validate().map_err(|e| e.in_file(path))?;
+    Ok(cuts.words)
+}
+
 /// Decodes a text file: UTF-8 (with or without BOM) or UTF-16 with a BOM (Praat writes both).
 /// Binary data is an error, not a guess.
 pub fn decode_text(bytes: &[u8]) -> Result<String, Error> {
@@ -236,5 +278,23 @@ pub fn number(field: &str, what: &str, line: usize) -> Result<f64, Error> {
 }
 
 // The registries. Each format module adds itself here.
-static READERS: &[&dyn CutReader] = &[];
-static WRITERS: &[&dyn CutWriter] = &[];
+static READERS: &[&dyn CutReader] = &[
+    &textgrid::TextGrid,
+    &json::Json,
+    &timit::Timit,
+    &festival::Festival,
+    &htk::Htk,
+    &sphinx::Sphinx,
+    &mbrola::Mbrola,
+    &tsv::Tsv,
+];
+static WRITERS: &[&dyn CutWriter] = &[
+    &textgrid::TextGrid,
+    &json::Json,
+    &timit::Timit,
+    &festival::Festival,
+    &htk::Htk,
+    &sphinx::Sphinx,
+    &mbrola::Mbrola,
+    &tsv::Tsv,
+];
