@@ -469,12 +469,10 @@ pub struct Mapping {
 }
 
 fn mixed_case(spans: &[LabelSpan]) -> bool {
-    let upper = spans
-        .iter()
-        .any(|s| s.label.chars().any(|c| c.is_ascii_uppercase()));
-    let lower = spans
-        .iter()
-        .any(|s| s.label.chars().any(|c| c.is_ascii_lowercase()));
+    // Silence labels (`sil`, `SIL`, `sp`) are written in either case beside any alphabet.
+    let labels = || spans.iter().filter(|s| !is_silence(s.label.trim()));
+    let upper = labels().any(|s| s.label.chars().any(|c| c.is_ascii_uppercase()));
+    let lower = labels().any(|s| s.label.chars().any(|c| c.is_ascii_lowercase()));
     upper && lower
 }
 

@@ -210,6 +210,7 @@ impl CutReader for Festival {
             phones: read_spans(text)?,
             words: Vec::new(),
             alphabet: None,
+            word_marks: Vec::new(),
         })
     }
 }

@@ -294,6 +294,7 @@ impl CutReader for Htk {
             phones,
             words,
             alphabet: None,
+            word_marks: Vec::new(),
         })
     }
 }

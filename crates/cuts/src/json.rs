@@ -67,7 +67,7 @@
 //! # Emotions through the reader trait
 //!
 //! [`crate::RawCuts`] has no place for a word's emotion or sentence end, so [`crate::read_str`]
-//! with this reader checks them but drops them. [`read_full`] keeps them.
+//! with this reader keeps them ([`read_full`] is the same, for callers that name the format).
 
 use serde::Deserialize;
 use serde_json::value::RawValue;
@@ -75,7 +75,7 @@ use serde_json::value::RawValue;
 use xsheet_core::phoneset::LabelSpan;
 use xsheet_core::{Alphabet, Cuts, Emotion, EmotionScope, Error};
 
-use crate::{finish, CutReader, CutWriter, RawCuts, ReadOptions, ReadResult};
+use crate::{CutReader, CutWriter, RawCuts, ReadOptions, ReadResult};
 
 /// xsheet's JSON cut format (see the module documentation for the specification).
 #[derive(Debug, Clone, Copy, Default)]
@@ -288,21 +288,15 @@ fn parse(text: &str) -> Result<(RawCuts, Vec<Marks>), Error> {
             phones,
             words,
             alphabet,
+            word_marks: Vec::new(),
         },
         marks,
     ))
 }
 
-/// Reads a JSON cut file like [`crate::read_str`] does, keeping the words' emotions and
-/// sentence ends.
+/// Reads a JSON cut file, with the words' emotions and sentence ends.
 pub fn read_full(text: &str, options: &ReadOptions) -> Result<ReadResult, Error> {
-    let (raw, marks) = parse(text)?;
-    let mut result = finish(raw, options)?;
-    for (word, (emotion, sentence_end)) in result.cuts.words.iter_mut().zip(marks) {
-        word.emotion = emotion;
-        word.sentence_end = sentence_end;
-    }
-    Ok(result)
+    crate::read_str(&Json, text, options)
 }
 
 impl CutReader for Json {
@@ -320,7 +314,10 @@ impl CutReader for Json {
     }
 
     fn read(&self, text: &str, _options: &ReadOptions) -> Result<RawCuts, Error> {
-        parse(text).map(|(raw, _)| raw)
+        parse(text).map(|(mut raw, marks)| {
+            raw.word_marks = marks;
+            raw
+        })
     }
 }
 
@@ -423,7 +420,11 @@ mod tests {
         let names: Vec<&str> = cuts.phones.iter().map(|c| c.phone.name()).collect();
         assert_eq!(names, ["pau", "w", "uh", "d", "pau"]);
         assert_eq!(cuts.words.len(), 2);
-        assert_eq!(cuts.words[1].emotion, None, "the trait path drops emotions");
+        assert_eq!(
+            cuts.words[1].emotion,
+            Some((Emotion::Question, EmotionScope::SentenceEnd)),
+            "the trait path keeps emotions"
+        );
         let full = read_full(SAMPLE, &ReadOptions::default())
             .expect("reads")
             .cuts;

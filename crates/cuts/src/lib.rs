@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use xsheet_core::phoneset::{self, LabelSpan, MapOptions, Warning};
-use xsheet_core::{Alphabet, Cuts, Error, PhoneCut, WordCut};
+use xsheet_core::{Alphabet, Cuts, Emotion, EmotionScope, Error, PhoneCut, WordCut};
 
 // One module per format. Each defines a unit struct implementing both traits.
 // (Modules are added here by the files that implement them.)
@@ -31,7 +31,13 @@ pub struct RawCuts {
     pub words: Vec<LabelSpan>,
     /// The alphabet the format implies (TIMIT for `.phn`), or `None` to detect it.
     pub alphabet: Option<Alphabet>,
+    /// For formats that carry them (our JSON): each word's emotion tag and whether it ends a
+    /// sentence, in the order of `words`. Empty when the format has none.
+    pub word_marks: Vec<WordMarks>,
 }
+
+/// What a transcript says about one word: its emotion tag and whether it ends a sentence.
+pub type WordMarks = (Option<(Emotion, EmotionScope)>, bool);
 
 /// How to read.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -86,11 +92,18 @@ pub fn finish(raw: RawCuts, options: &ReadOptions) -> Result<ReadResult, Error> 
     let mapping = phoneset::convert(&raw.phones, map)?;
     let lines: Vec<usize> = mapping.phones.iter().map(|(_, line)| *line).collect();
     let phones: Vec<PhoneCut> = mapping.phones.into_iter().map(|(cut, _)| cut).collect();
+    transcript::check_word_spans(&raw.words)?;
+    let mut marks = raw.word_marks.into_iter();
     let words = raw
         .words
         .into_iter()
-        .filter(|w| !w.label.trim().is_empty())
-        .map(|w| WordCut::new(w.label, w.start, w.end))
+        .map(|w| (marks.next().unwrap_or_default(), w))
+        .filter(|(_, w)| !w.label.trim().is_empty())
+        .map(|((emotion, sentence_end), w)| WordCut {
+            emotion,
+            sentence_end,
+            ..WordCut::new(w.label, w.start, w.end)
+        })
         .collect();
     let cuts = Cuts {
         phones,
@@ -128,7 +141,11 @@ pub fn reader_for(
             .ok_or_else(|| {
                 Error::Config(format!(
                     "unknown cut format '{name}' (known: {})",
-                    READERS.iter().map(|r| r.name()).collect::<Vec<_>>().join(", ")
+                    READERS
+                        .iter()
+                        .map(|r| r.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ))
             });
     }
@@ -144,7 +161,11 @@ pub fn reader_for(
     if let [only] = by_ext.as_slice() {
         return Ok(*only);
     }
-    let candidates = if by_ext.is_empty() { READERS.to_vec() } else { by_ext };
+    let candidates = if by_ext.is_empty() {
+        READERS.to_vec()
+    } else {
+        by_ext
+    };
     candidates
         .into_iter()
         .find(|r| r.sniff(text))
@@ -164,7 +185,11 @@ pub fn writer_for(name: &str) -> Result<&'static dyn CutWriter, Error> {
         .ok_or_else(|| {
             Error::Config(format!(
                 "unknown cut format '{name}' (known: {})",
-                WRITERS.iter().map(|w| w.name()).collect::<Vec<_>>().join(", ")
+                WRITERS
+                    .iter()
+                    .map(|w| w.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ))
         })
 }
@@ -255,7 +280,10 @@ pub fn decode_text(bytes: &[u8]) -> Result<String, Error> {
     };
     if let Some(pos) = text.find('\0') {
         let line = text[..pos].matches('\n').count() + 1;
-        return Err(Error::parse(line, "binary data (a NUL byte) in a text file"));
+        return Err(Error::parse(
+            line,
+            "binary data (a NUL byte) in a text file",
+        ));
     }
     Ok(text)
 }
@@ -272,7 +300,10 @@ pub fn number(field: &str, what: &str, line: usize) -> Result<f64, Error> {
         .parse()
         .map_err(|_| Error::parse(line, format!("{what} '{field}' is not a number")))?;
     if !v.is_finite() {
-        return Err(Error::parse(line, format!("{what} '{field}' is not finite")));
+        return Err(Error::parse(
+            line,
+            format!("{what} '{field}' is not finite"),
+        ));
     }
     Ok(v)
 }

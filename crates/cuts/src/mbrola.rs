@@ -177,6 +177,7 @@ impl CutReader for Mbrola {
             phones: spans,
             words: Vec::new(),
             alphabet: sampa.then_some(Alphabet::XSampa),
+            word_marks: Vec::new(),
         })
     }
 }

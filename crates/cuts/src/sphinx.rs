@@ -177,6 +177,7 @@ impl CutReader for Sphinx {
                 phones: segs,
                 words: Vec::new(),
                 alphabet: Some(Alphabet::Arpabet),
+                word_marks: Vec::new(),
             });
         }
         let words: Vec<LabelSpan> = segs.into_iter().filter(|s| !is_filler(&s.label)).collect();
@@ -197,6 +198,7 @@ impl CutReader for Sphinx {
             phones: Vec::new(),
             words,
             alphabet: None,
+            word_marks: Vec::new(),
         })
     }
 }

@@ -68,6 +68,7 @@ impl CutReader for TextGrid {
             phones,
             words,
             alphabet: None,
+            word_marks: Vec::new(),
         })
     }
 }

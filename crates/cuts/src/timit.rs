@@ -173,6 +173,7 @@ impl CutReader for Timit {
             phones: read_spans(text, options)?,
             words: Vec::new(),
             alphabet: Some(Alphabet::Timit),
+            word_marks: Vec::new(),
         })
     }
 }

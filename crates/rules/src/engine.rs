@@ -413,7 +413,7 @@ impl Engine {
             let here = self.slots[i];
             let prev_single = self
                 .shown_keys(i - 1)
-                .map_or(false, |k| matches!(k, Keys::One(_)));
+                .is_some_and(|k| matches!(k, Keys::One(_)));
             if prev.phone != Phone::Pau
                 && here.phone != Phone::Pau
                 && prev_single

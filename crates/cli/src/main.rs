@@ -1,0 +1,263 @@
+//! `xsheet`: keyframe lip-sync from phoneme cuts to frames.
+
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+
+use xsheet::cuts::{self, ReadOptions};
+use xsheet::export::{self, ExportOptions};
+use xsheet::rules::{self, Config, Rounding, Rules};
+use xsheet::{Alphabet, Cuts};
+
+const AFTER_HELP: &str = "\
+Cut formats read (detected from the extension, else from the content; or give --cut-format):
+  textgrid (.TextGrid), timit (.phn .wrd), htk (.lab), festival (.segs, end-time lists),
+  mbrola (.pho), sphinx (pocketsphinx -time yes), json (ours), tsv (start end phone)
+
+Output formats (--format):
+  json, xsheet, tsv, rhubarb-tsv, rhubarb-json, rhubarb-xml, dat
+
+Rules (--rules): all, simple (the thesis's chapter 6), none, or a comma list of
+  diphthongs, steal, accent, allophones, pauses, blinks, emotions, each optionally
+  with a leading '-' to switch it off: --rules all,-steal";
+
+#[derive(Parser)]
+#[command(
+    name = "xsheet",
+    version,
+    about = "Keyframe lip-sync: phoneme cuts in, mouth animation frames out",
+    long_about = "Keyframe lip-sync after Pechter (2004): phoneme cuts (from a forced aligner, a \
+                  recognizer, a TTS engine or a file) in; frames of an 8-keyframe mouth \
+                  animation, with blinks and emotions, out, at any fps.",
+    after_help = AFTER_HELP
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the rules over phoneme cuts and write the frames.
+    #[command(after_help = AFTER_HELP)]
+    Animate(AnimateArgs),
+    /// Convert phoneme cuts from one format to another.
+    #[command(after_help = AFTER_HELP)]
+    Cuts(CutsArgs),
+}
+
+/// How cut files are read.
+#[derive(Args, Clone)]
+struct ReadArgs {
+    /// The cut file's format, when neither its extension nor its content tells.
+    #[arg(long, value_name = "FORMAT")]
+    cut_format: Option<String>,
+    /// The alphabet of the labels: arpabet, timit, ipa, xsampa, espeak (default: detected).
+    #[arg(long, value_name = "NAME")]
+    alphabet: Option<String>,
+    /// Map unknown phone labels (to another alphabet's reading, else pau) with a warning,
+    /// instead of stopping.
+    #[arg(long)]
+    lenient: bool,
+    /// TextGrid: the phone tier's name.
+    #[arg(long, value_name = "NAME")]
+    tier: Option<String>,
+    /// TextGrid: the word tier's name.
+    #[arg(long, value_name = "NAME")]
+    word_tier: Option<String>,
+    /// TIMIT files in samples: the sample rate.
+    #[arg(long, value_name = "HZ")]
+    sample_rate: Option<f64>,
+}
+
+impl ReadArgs {
+    fn options(&self) -> Result<ReadOptions> {
+        let alphabet = self
+            .alphabet
+            .as_deref()
+            .map(str::parse::<Alphabet>)
+            .transpose()?;
+        Ok(ReadOptions {
+            map: xsheet::core::MapOptions {
+                alphabet,
+                lenient: self.lenient,
+            },
+            tier: self.tier.clone(),
+            word_tier: self.word_tier.clone(),
+            sample_rate: self.sample_rate,
+        })
+    }
+}
+
+#[derive(Args)]
+struct AnimateArgs {
+    /// The phoneme cuts.
+    #[arg(long, value_name = "FILE")]
+    cuts: PathBuf,
+    /// Word timings, when the cut file has none (any cut format; a TIMIT .wrd, a Festival word
+    /// file, a TextGrid word tier...).
+    #[arg(long, value_name = "FILE")]
+    words: Option<PathBuf>,
+    /// The transcript, with emotion tags such as <love> or <question> on words or at sentence
+    /// ends. Its words are matched, in order, to the timed words.
+    #[arg(long, value_name = "FILE")]
+    text: Option<PathBuf>,
+    /// Frames per second.
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
+    /// cumulative (drift-free, the default) or thesis (per-phone rounding, as Table 5.1).
+    #[arg(long, default_value = "cumulative")]
+    rounding: String,
+    /// Which rules run: all, simple, none, or a list such as all,-steal.
+    #[arg(long, default_value = "all")]
+    rules: String,
+    /// Output format: json, xsheet, tsv, rhubarb-tsv, rhubarb-json, rhubarb-xml, dat.
+    #[arg(long, default_value = "json")]
+    format: String,
+    /// Moho .dat: Preston Blair shape names instead of keyframe numbers.
+    #[arg(long)]
+    preston_blair: bool,
+    /// Rhubarb JSON/XML: the sound file named in the metadata.
+    #[arg(long, value_name = "FILE")]
+    sound_file: Option<String>,
+    /// Where to write; - for standard output.
+    #[arg(short, long, value_name = "FILE", default_value = "-")]
+    output: PathBuf,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+#[derive(Args)]
+struct CutsArgs {
+    /// The cut file to convert.
+    #[arg(long, value_name = "FILE")]
+    convert: PathBuf,
+    /// Word timings to add, when the cut file has none.
+    #[arg(long, value_name = "FILE")]
+    words: Option<PathBuf>,
+    /// The format to write: tsv, json, textgrid, timit, htk, festival, mbrola, sphinx.
+    #[arg(long, default_value = "tsv")]
+    format: String,
+    /// Where to write; - for standard output.
+    #[arg(short, long, value_name = "FILE", default_value = "-")]
+    output: PathBuf,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Animate(args) => animate(args),
+        Command::Cuts(args) => convert(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // A closed pipe (xsheet ... | head) is not an error worth a message.
+            if e.downcast_ref::<io::Error>()
+                .is_some_and(|io| io.kind() == io::ErrorKind::BrokenPipe)
+            {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("xsheet: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn warn(message: impl std::fmt::Display) {
+    eprintln!("xsheet: warning: {message}");
+}
+
+/// Reads cuts, and words from a separate file where given.
+fn read_cuts(path: &Path, words: Option<&Path>, read: &ReadArgs) -> Result<Cuts> {
+    let result = cuts::read_file(path, read.cut_format.as_deref(), &read.options()?)?;
+    for w in &result.warnings {
+        warn(format!("{}: {w}", path.display()));
+    }
+    let mut cuts = result.cuts;
+    if let Some(words) = words {
+        cuts.words = cuts::read_words_file(words, None)?;
+    }
+    Ok(cuts)
+}
+
+fn animate(args: AnimateArgs) -> Result<()> {
+    let config = Config {
+        fps: args.fps,
+        rounding: args.rounding.parse::<Rounding>()?,
+        rules: args.rules.parse::<Rules>()?,
+        ..Config::default()
+    };
+    config.validate()?;
+    let exporter = export::exporter_for(&args.format)?;
+    let mut cuts = read_cuts(&args.cuts, args.words.as_deref(), &args.read)?;
+    if let Some(text) = &args.text {
+        let transcript = std::fs::read_to_string(text)
+            .with_context(|| format!("cannot read the transcript {}", text.display()))?;
+        if cuts.words.is_empty() {
+            bail!(
+                "{}: the transcript's tags need word timings: give --words FILE, or cuts that carry words",
+                text.display()
+            );
+        }
+        let warnings = cuts::transcript::apply_transcript(&mut cuts.words, &transcript)
+            .map_err(|e| e.in_file(text))?;
+        for w in warnings {
+            warn(format!("{}: {w}", text.display()));
+        }
+    }
+    let animation = rules::animate(&cuts, &config)?;
+    let options = ExportOptions {
+        preston_blair: args.preston_blair,
+        sound_file: args.sound_file,
+    };
+    write_output(&args.output, |out| {
+        exporter
+            .write(&animation, &options, out)
+            .map_err(Into::into)
+    })
+}
+
+fn convert(args: CutsArgs) -> Result<()> {
+    let writer = cuts::writer_for(&args.format)?;
+    let cuts = read_cuts(&args.convert, args.words.as_deref(), &args.read)?;
+    write_output(&args.output, |out| {
+        writer.write(&cuts, out).map_err(Into::into)
+    })
+}
+
+/// Writes to a file (through a temporary file renamed into place, so that a failed run leaves
+/// no half-written output) or to standard output.
+fn write_output(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    if path.as_os_str() == "-" {
+        let stdout = io::stdout();
+        let mut out = BufWriter::new(stdout.lock());
+        write(&mut out)?;
+        out.flush()?;
+        return Ok(());
+    }
+    let file_name = path
+        .file_name()
+        .with_context(|| format!("{} is not a file name", path.display()))?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(file_name);
+    tmp_name.push(".partial");
+    let tmp = path.with_file_name(tmp_name);
+    let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    let mut out = BufWriter::new(file);
+    let result = write(&mut out).and_then(|()| out.flush().map_err(Into::into));
+    drop(out);
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e.context(format!("cannot write {}", path.display())));
+    }
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
+    Ok(())
+}

@@ -1,0 +1,243 @@
+//! The `xsheet` binary end to end: real files in, real files out, errors on stderr.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn fixture(rel: &str) -> String {
+    root().join("fixtures").join(rel).display().to_string()
+}
+
+fn xsheet(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xsheet"))
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run xsheet: {e}"))
+}
+
+fn stdout(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "xsheet failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn movie(extra: &[&str]) -> Output {
+    let phones = fixture("thesis/movie.phones");
+    let words = fixture("thesis/movie.words");
+    let text = fixture("thesis/movie.txt");
+    let mut args = vec![
+        "animate",
+        "--cuts",
+        &phones,
+        "--cut-format",
+        "festival",
+        "--words",
+        &words,
+        "--text",
+        &text,
+    ];
+    args.extend_from_slice(extra);
+    xsheet(&args)
+}
+
+#[test]
+fn xsheet_format_reproduces_table_5_1() {
+    let out = stdout(&movie(&[
+        "--format",
+        "xsheet",
+        "--rounding",
+        "thesis",
+        "--rules",
+        "simple",
+    ]));
+    let mut sections = out.split("\n\n");
+    let sheet1 = sections.next().unwrap_or_default();
+    let sheet2 = sections.next().unwrap_or_default();
+    let rows: Vec<Vec<&str>> = sheet1.lines().map(|l| l.split('\t').collect()).collect();
+    assert_eq!(
+        rows[0],
+        ["alphabet", "phone", "end", "duration", "frames", "keyframe"]
+    );
+    // Table 5.1's frames and keyframes (final pau 13, not 14).
+    let frames: Vec<&str> = rows[1..].iter().map(|r| r[4]).collect();
+    assert_eq!(
+        frames.join(" "),
+        "7 2 2 2 2 4 2 4 2 2 2 4 4 1 3 4 1 3 2 1 1 2 6 13"
+    );
+    let keys: Vec<&str> = rows[1..].iter().map(|r| r[5]).collect();
+    assert_eq!(
+        keys.join(" "),
+        "blink 3 3 4 3 6 7 8 4 2 6 4 4 6 2 6 4 4 3 6 7 2 4 blink"
+    );
+    assert_eq!(rows[1][0], "ARPAbet");
+    let words: Vec<Vec<&str>> = sheet2.lines().map(|l| l.split('\t').collect()).collect();
+    assert_eq!(words[0], ["word", "end", "duration", "frames", "emotion"]);
+    assert_eq!(words.len(), 10);
+    assert_eq!(words[9][0], "me");
+    assert_eq!(words[9][4], "question");
+}
+
+#[test]
+fn json_has_the_documented_fields() {
+    let out = stdout(&movie(&["--format", "json"]));
+    let v: serde_json::Value = serde_json::from_str(&out).expect("valid JSON");
+    assert_eq!(v["fps"].as_f64(), Some(30.0));
+    assert_eq!(v["frames"].as_array().map(Vec::len), Some(74));
+    let f = &v["frames"][0];
+    for key in [
+        "frame", "time", "from", "to", "offset", "phone", "eyes", "emotion",
+    ] {
+        assert!(f.get(key).is_some(), "frame has {key}");
+    }
+    let p = &v["phones"][7];
+    assert_eq!(p["phone"], "ay");
+    assert_eq!(p["keys"], serde_json::json!([8, 3]));
+    for key in ["phone", "start", "end", "first_frame", "frames", "keys"] {
+        assert!(p.get(key).is_some(), "phone has {key}");
+    }
+    let w = &v["words"][8];
+    for key in ["word", "start", "end", "first_phone", "phones", "emotion"] {
+        assert!(w.get(key).is_some(), "word has {key}");
+    }
+    assert_eq!(w["emotion"], "question");
+}
+
+#[test]
+fn every_output_format_writes_something() {
+    for format in [
+        "json",
+        "xsheet",
+        "tsv",
+        "rhubarb-tsv",
+        "rhubarb-json",
+        "rhubarb-xml",
+        "dat",
+    ] {
+        let out = stdout(&movie(&["--format", format]));
+        assert!(!out.trim().is_empty(), "{format}");
+    }
+    let dat = stdout(&movie(&["--format", "dat", "--preston-blair"]));
+    assert!(dat.starts_with("MohoSwitch1"));
+    assert!(dat.contains("MBP"));
+}
+
+#[test]
+fn output_to_a_file() {
+    let dir = std::env::temp_dir().join(format!("xsheet-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("movie.tsv");
+    let path_s = path.display().to_string();
+    let out = movie(&["--format", "tsv", "-o", &path_s]);
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(&path).expect("written");
+    assert_eq!(text.lines().count(), 75, "header and 74 frames");
+    assert!(text.starts_with("frame\ttime\tfrom\tto\toffset\tphone"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn conversion_round_trips_through_the_cli() {
+    let dir = std::env::temp_dir().join(format!("xsheet-conv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let phones = fixture("thesis/movie.phones");
+    let words = fixture("thesis/movie.words");
+    let mut previous: Option<String> = None;
+    for format in ["textgrid", "json", "tsv"] {
+        let path = dir.join(format!("movie.{format}"));
+        let path_s = path.display().to_string();
+        let out = xsheet(&[
+            "cuts",
+            "--convert",
+            &phones,
+            "--cut-format",
+            "festival",
+            "--words",
+            &words,
+            "--format",
+            format,
+            "-o",
+            &path_s,
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        // Read back and write as TSV: every format must carry the same cuts.
+        let back = stdout(&xsheet(&[
+            "cuts",
+            "--convert",
+            &path_s,
+            "--cut-format",
+            format,
+            "--format",
+            "tsv",
+        ]));
+        if let Some(p) = &previous {
+            assert_eq!(p, &back, "{format}");
+        }
+        previous = Some(back);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn errors_go_to_stderr_with_file_and_line() {
+    let dir = std::env::temp_dir().join(format!("xsheet-err-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let bad = dir.join("bad.tsv");
+    std::fs::write(&bad, "0.0\t0.5\taa\n0.5\t0.9\tqq\n").expect("write");
+    let bad_s = bad.display().to_string();
+    let out = xsheet(&["animate", "--cuts", &bad_s, "--cut-format", "tsv"]);
+    assert!(!out.status.success());
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.tsv:2"), "{err}");
+    assert!(err.contains("'qq'"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    // --lenient maps it with a warning instead.
+    let out = xsheet(&[
+        "animate",
+        "--cuts",
+        &bad_s,
+        "--cut-format",
+        "tsv",
+        "--lenient",
+    ]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("warning"));
+    // A missing file, a bad fps, an unknown format.
+    let out = xsheet(&["animate", "--cuts", "/nonexistent/cuts.tsv"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/cuts.tsv"));
+    let out = xsheet(&["animate", "--cuts", &bad_s, "--fps", "0"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("fps"));
+    let out = xsheet(&["animate", "--cuts", &bad_s, "--format", "gif"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown output format"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn help_lists_formats_and_rules() {
+    let out = stdout(&xsheet(&["animate", "--help"]));
+    for word in [
+        "--cuts",
+        "--words",
+        "--text",
+        "--fps",
+        "--rounding",
+        "--rules",
+        "--format",
+        "rhubarb-xml",
+        "dat",
+        "textgrid",
+        "steal",
+    ] {
+        assert!(out.contains(word), "--help mentions {word}");
+    }
+}
