@@ -48,14 +48,18 @@ fn is_number(s: &str) -> bool {
 
 /// Removes an alternate-pronunciation marker: `the(2)` → `the`.
 pub fn strip_alternate(label: &str) -> &str {
-    if let Some(open) = label.rfind('(') {
+    let mut label = label;
+    // Repeated markers (`the(2)(3)`) are stripped too, so that what is written reads back.
+    while let Some(open) = label.rfind('(') {
         let inner = &label[open + 1..];
         if open > 0
             && inner.len() > 1
             && inner.ends_with(')')
             && inner[..inner.len() - 1].bytes().all(|b| b.is_ascii_digit())
         {
-            return &label[..open];
+            label = &label[..open];
+        } else {
+            break;
         }
     }
     label
@@ -117,12 +121,19 @@ fn segments(text: &str) -> Result<Vec<LabelSpan>, Error> {
                     ))
                 }
             };
+        let label = strip_alternate(label);
+        if label.is_empty() || label.parse::<f64>().is_ok() {
+            return Err(Error::parse(
+                line,
+                format!("the label '{label}' is a number: is the word or phone missing?"),
+            ));
+        }
         let start = micro(number(start, "start", line)?);
         let printed = number(end, "end", line)?;
         let end = micro(printed + FRAME);
         check_span(start, end, || Location::line(line))?;
         out.push(LabelSpan {
-            label: strip_alternate(label).to_string(),
+            label: label.to_string(),
             start,
             end,
             line,
@@ -316,6 +327,12 @@ mod tests {
             ]
         );
         assert!(Sphinx.sniff(WORDS));
+    }
+
+    #[test]
+    fn a_missing_label_is_named() {
+        let e = err("<s> 0.000 0.165 1.0\n 0.175 0.250 1.000000\n");
+        assert!(e.contains("line 2") && e.contains("is a number"), "{e}");
     }
 
     #[test]

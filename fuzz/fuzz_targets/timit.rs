@@ -1,0 +1,28 @@
+//! Any bytes into the timit reader: an error or cuts, never a panic; what reads writes and reads back.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use xsheet_cuts::timit::Timit;
+use xsheet_cuts::{decode_text, read_str, CutReader, CutWriter, ReadOptions};
+
+fn check(text: &str) {
+    let _ = Timit.sniff(text);
+    let options = ReadOptions::default();
+    if let Ok(first) = read_str(&Timit, text, &options) {
+        let mut out = Vec::new();
+        if let Err(e) = Timit.write(&first.cuts, &mut out) {
+            panic!("read but cannot write: {e}");
+        }
+        let written = String::from_utf8_lossy(&out);
+        if let Err(e) = read_str(&Timit, &written, &options) {
+            panic!("wrote what it cannot read: {e}\n{written}");
+        }
+    }
+}
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok(text) = decode_text(data) {
+        check(&text);
+    }
+    check(&String::from_utf8_lossy(data));
+});
