@@ -207,6 +207,16 @@ pub struct Cuts {
 /// format's resolution that matters at 1000 fps).
 pub const TIME_EPSILON: f64 = 1e-4;
 
+/// A time for an error message: plain when it is of a sane size, in exponent form when not, so
+/// that `1e308` does not print 309 digits.
+pub fn show_time(t: f64) -> String {
+    if t.is_finite() && t.abs() < 1e9 {
+        format!("{t}")
+    } else {
+        format!("{t:e}")
+    }
+}
+
 /// Checks one span: finite, not negative, not reversed, and not absurdly long.
 pub fn check_span(start: f64, end: f64, at: impl Fn() -> Location) -> Result<(), Error> {
     /// A week: no recording is longer, and frame numbers stay far inside `u32` at any sane fps.
@@ -218,15 +228,20 @@ pub fn check_span(start: f64, end: f64, at: impl Fn() -> Location) -> Result<(),
         )));
     }
     if start < 0.0 {
-        return Err(bad(format!("negative start time {start}")));
+        return Err(bad(format!("negative start time {}", show_time(start))));
     }
     if end > MAX_SECONDS {
         return Err(bad(format!(
-            "time {end} s is beyond the longest supported input ({MAX_SECONDS} s)"
+            "time {} s is beyond the longest supported input ({MAX_SECONDS} s, a week)",
+            show_time(end)
         )));
     }
     if end + TIME_EPSILON < start {
-        return Err(bad(format!("ends ({end}) before it starts ({start})")));
+        return Err(bad(format!(
+            "ends ({}) before it starts ({})",
+            show_time(end),
+            show_time(start)
+        )));
     }
     Ok(())
 }
