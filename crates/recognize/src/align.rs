@@ -1,0 +1,348 @@
+//! Forced alignment with PocketSphinx 0.8, which has no public alignment API.
+//!
+//! What works: a dictionary in which every phone is a "word" (`ph_hh` → `HH`), and a JSGF
+//! grammar that strings the transcript's phones together, each word's pronunciations as
+//! alternatives, an optional silence between words. The word segments of the best path are then
+//! the phone segments. Word boundaries are recovered by parsing the phone path against the
+//! grammar.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use xsheet_core::{Error, Phone, PhoneCut, WordCut};
+use xsheet_sphinx::{Decoder, Model, Segment, FRAME_RATE};
+
+/// PocketSphinx's segment boundaries come out about 10 ms early (measured on hand-labelled
+/// speech); this is added to every boundary.
+pub const BOUNDARY_SHIFT: f64 = 0.010;
+
+/// The beams tried in turn: PocketSphinx's defaults, then the wide ones that rescue hard audio.
+const BEAMS: [[(&str, &str); 3]; 2] = [
+    [("-beam", "1e-48"), ("-pbeam", "1e-48"), ("-wbeam", "7e-29")],
+    [("-beam", "1e-80"), ("-pbeam", "1e-80"), ("-wbeam", "1e-60")],
+];
+
+/// The grammar "word" for a phone.
+fn token(phone: Phone) -> String {
+    format!("ph_{}", phone.name())
+}
+
+/// The acoustic model's name for a phone (it has no `AX`: schwa is `AH`).
+pub fn model_phone(phone: Phone) -> &'static str {
+    match phone {
+        Phone::Pau => "SIL",
+        Phone::Ax => "AH",
+        Phone::Aa => "AA",
+        Phone::Ae => "AE",
+        Phone::Ah => "AH",
+        Phone::Ao => "AO",
+        Phone::Aw => "AW",
+        Phone::Ay => "AY",
+        Phone::B => "B",
+        Phone::Ch => "CH",
+        Phone::D => "D",
+        Phone::Dh => "DH",
+        Phone::Eh => "EH",
+        Phone::Er => "ER",
+        Phone::Ey => "EY",
+        Phone::F => "F",
+        Phone::G => "G",
+        Phone::Hh => "HH",
+        Phone::Ih => "IH",
+        Phone::Iy => "IY",
+        Phone::Jh => "JH",
+        Phone::K => "K",
+        Phone::L => "L",
+        Phone::M => "M",
+        Phone::N => "N",
+        Phone::Ng => "NG",
+        Phone::Ow => "OW",
+        Phone::Oy => "OY",
+        Phone::P => "P",
+        Phone::R => "R",
+        Phone::S => "S",
+        Phone::Sh => "SH",
+        Phone::T => "T",
+        Phone::Th => "TH",
+        Phone::Uh => "UH",
+        Phone::Uw => "UW",
+        Phone::V => "V",
+        Phone::W => "W",
+        Phone::Y => "Y",
+        Phone::Z => "Z",
+        Phone::Zh => "ZH",
+    }
+}
+
+/// A word to align and the pronunciations it may have.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pronounced {
+    /// The word as written.
+    pub word: String,
+    /// Its pronunciations, most likely first; never empty.
+    pub prons: Vec<Vec<Phone>>,
+}
+
+/// Phone and word cuts of one aligned stretch.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Alignment {
+    /// Phones, contiguous, pauses as `pau`.
+    pub phones: Vec<PhoneCut>,
+    /// Words.
+    pub words: Vec<WordCut>,
+}
+
+/// A PocketSphinx decoder set up for alignment by phone grammar.
+pub struct Aligner {
+    /// Added to every boundary: [`BOUNDARY_SHIFT`] by default.
+    pub shift: f64,
+    model: Model,
+    decoders: [Option<Decoder>; 2],
+}
+
+impl std::fmt::Debug for Aligner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Aligner").field("model", &self.model).finish()
+    }
+}
+
+/// A dictionary file of one "word" per phone, written once per process.
+fn phone_dict() -> Result<PathBuf, Error> {
+    let path = std::env::temp_dir().join(format!("xsheet-phones-{}.dict", std::process::id()));
+    if !path.exists() {
+        let mut text = String::new();
+        for phone in Phone::all() {
+            let _ = writeln!(text, "{} {}", token(phone), model_phone(phone));
+        }
+        std::fs::write(&path, text).map_err(|e| Error::from(e).in_file(&path))?;
+    }
+    Ok(path)
+}
+
+impl Aligner {
+    /// An aligner on the given model. The decoder with wide beams is made only when needed.
+    pub fn new(model: Model) -> Result<Aligner, Error> {
+        let mut aligner = Aligner {
+            shift: BOUNDARY_SHIFT,
+            model,
+            decoders: [None, None],
+        };
+        aligner.decoder(0)?;
+        Ok(aligner)
+    }
+
+    fn decoder(&mut self, which: usize) -> Result<&mut Decoder, Error> {
+        if self.decoders[which].is_none() {
+            let dict = phone_dict()?;
+            let hmm = self.model.hmm.display().to_string();
+            let dict_s = dict.display().to_string();
+            let mut args: Vec<(&str, &str)> = vec![
+                ("-hmm", &hmm),
+                ("-dict", &dict_s),
+                ("-remove_silence", "no"),
+                ("-fsgusefiller", "no"),
+                ("-bestpath", "no"),
+            ];
+            args.extend_from_slice(&BEAMS[which]);
+            self.decoders[which] = Some(Decoder::new(&args)?);
+        }
+        self.decoders[which]
+            .as_mut()
+            .ok_or_else(|| Error::Config("no decoder".into()))
+    }
+
+    /// The JSGF grammar for a word sequence.
+    pub fn grammar(words: &[Pronounced]) -> String {
+        let mut g = String::from("#JSGF V1.0;\ngrammar align;\npublic <utt> = [ ph_pau ]");
+        for i in 0..words.len() {
+            let _ = write!(g, " <w{i}> [ ph_pau ]");
+        }
+        g.push_str(";\n");
+        for (i, w) in words.iter().enumerate() {
+            let _ = write!(g, "<w{i}> =");
+            for (j, pron) in w.prons.iter().enumerate() {
+                g.push_str(if j == 0 { " (" } else { " | (" });
+                for &p in pron {
+                    let _ = write!(g, " {}", token(p));
+                }
+                g.push_str(" )");
+            }
+            g.push_str(";\n");
+        }
+        g
+    }
+
+    /// Aligns 16 kHz samples to words. `offset` (seconds) is added to every time. Returns `None`
+    /// when no beam finds a path through the grammar.
+    pub fn align(
+        &mut self,
+        samples: &[i16],
+        words: &[Pronounced],
+        offset: f64,
+    ) -> Result<Option<Alignment>, Error> {
+        if words.is_empty() || samples.is_empty() {
+            return Ok(None);
+        }
+        let grammar = Self::grammar(words);
+        let needed: usize = words
+            .iter()
+            .map(|w| w.prons.iter().map(Vec::len).min().unwrap_or(0))
+            .sum();
+        for which in 0..BEAMS.len() {
+            let decoder = self.decoder(which)?;
+            decoder.set_jsgf("align", &grammar)?;
+            decoder.set_search("align")?;
+            let segs = decoder.decode(samples)?;
+            let phones: Vec<(Phone, &Segment)> = segs
+                .iter()
+                .filter_map(|s| {
+                    let name = s.word.strip_prefix("ph_")?;
+                    Some((Phone::from_arpabet(name)?, s))
+                })
+                .collect();
+            let speech = phones.iter().filter(|(p, _)| *p != Phone::Pau).count();
+            if speech < needed {
+                continue; // a partial path: the search did not reach the grammar's end
+            }
+            let duration = samples.len() as f64 / 16_000.0;
+            if let Some(a) = build(&phones, words, offset, duration, self.shift) {
+                return Ok(Some(a));
+            }
+        }
+        Ok(None)
+    }
+}
+
+/// Turns decoded phone segments into contiguous cuts and recovers the words.
+fn build(
+    phones: &[(Phone, &Segment)],
+    words: &[Pronounced],
+    offset: f64,
+    duration: f64,
+    shift: f64,
+) -> Option<Alignment> {
+    let time = |frame: f64| (frame / FRAME_RATE + shift).clamp(0.0, duration);
+    let mut cuts: Vec<PhoneCut> = Vec::with_capacity(phones.len() + 2);
+    let mut t = 0.0;
+    for (i, (phone, seg)) in phones.iter().enumerate() {
+        let end = if i + 1 == phones.len() {
+            duration
+        } else {
+            time(f64::from(seg.end) + 1.0).max(t)
+        };
+        if *phone == Phone::Pau && cuts.last().is_some_and(|c| c.phone == Phone::Pau) {
+            if let Some(last) = cuts.last_mut() {
+                last.end = end;
+            }
+        } else {
+            cuts.push(PhoneCut::new(*phone, t, end));
+        }
+        t = end;
+    }
+    // Leading audio before the first segment belongs to the first cut.
+    let spans = parse_words(&cuts, words)?;
+    let words = spans
+        .into_iter()
+        .zip(words)
+        .map(|((first, last), w)| WordCut::new(w.word.clone(), cuts[first].start + offset, cuts[last].end + offset))
+        .collect();
+    for c in &mut cuts {
+        c.start += offset;
+        c.end += offset;
+    }
+    Some(Alignment { phones: cuts, words })
+}
+
+/// For each word, the range of cut indices (first, last) of its phones, by matching the decoded
+/// phone path against the words' pronunciations (dynamic programming over positions).
+fn parse_words(cuts: &[PhoneCut], words: &[Pronounced]) -> Option<Vec<(usize, usize)>> {
+    let speech: Vec<usize> = (0..cuts.len())
+        .filter(|&i| cuts[i].phone != Phone::Pau)
+        .collect();
+    let seq: Vec<Phone> = speech.iter().map(|&i| cuts[i].phone).collect();
+    // reach[w][k]: word w can start at speech position k; back[w+1][k'] = (k, pron length).
+    let n = seq.len();
+    let mut from: Vec<Vec<Option<usize>>> = vec![vec![None; n + 1]; words.len() + 1];
+    from[0][0] = Some(0);
+    for (w, word) in words.iter().enumerate() {
+        for k in 0..=n {
+            if from[w][k].is_none() {
+                continue;
+            }
+            for pron in &word.prons {
+                let end = k + pron.len();
+                if end <= n && seq[k..end] == pron[..] && from[w + 1][end].is_none() {
+                    from[w + 1][end] = Some(k);
+                }
+            }
+        }
+    }
+    from[words.len()][n]?;
+    let mut spans = vec![(0, 0); words.len()];
+    let mut k = n;
+    for w in (0..words.len()).rev() {
+        let start = from[w + 1][k]?;
+        if start == k {
+            return None;
+        }
+        spans[w] = (speech[start], speech[k - 1]);
+        k = start;
+    }
+    Some(spans)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pron(s: &str) -> Vec<Phone> {
+        s.split_whitespace()
+            .filter_map(Phone::from_arpabet)
+            .collect()
+    }
+
+    #[test]
+    fn grammar_strings_words_with_optional_pauses() {
+        let words = vec![
+            Pronounced {
+                word: "a".into(),
+                prons: vec![pron("ah"), pron("ey")],
+            },
+            Pronounced {
+                word: "hide".into(),
+                prons: vec![pron("hh ay d")],
+            },
+        ];
+        let g = Aligner::grammar(&words);
+        assert!(g.contains("public <utt> = [ ph_pau ] <w0> [ ph_pau ] <w1> [ ph_pau ];"));
+        assert!(g.contains("<w0> = ( ph_ah ) | ( ph_ey );"));
+        assert!(g.contains("<w1> = ( ph_hh ph_ay ph_d );"));
+    }
+
+    #[test]
+    fn words_are_recovered_from_the_phone_path() {
+        let words = vec![
+            Pronounced {
+                word: "a".into(),
+                prons: vec![pron("ah"), pron("ah t")],
+            },
+            Pronounced {
+                word: "tea".into(),
+                prons: vec![pron("t iy")],
+            },
+        ];
+        let cuts: Vec<PhoneCut> = ["pau", "ah", "t", "iy", "pau"]
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                PhoneCut::new(
+                    Phone::from_arpabet(p).unwrap_or(Phone::Pau),
+                    i as f64,
+                    i as f64 + 1.0,
+                )
+            })
+            .collect();
+        // "ah t" + "iy" is not a parse (tea needs its t), so "ah" + "t iy" is found.
+        assert_eq!(parse_words(&cuts, &words), Some(vec![(1, 1), (2, 3)]));
+    }
+}

@@ -1,0 +1,5 @@
+//! Phoneme sources: audio (and, where known, a transcript) in, phone and word cuts out.
+
+pub mod align;
+pub mod dict;
+pub mod recognize;
