@@ -241,6 +241,16 @@ pub fn read_words_file(path: &Path, format: Option<&str>) -> Result<Vec<WordCut>
         })
         .map(|s| WordCut::new(s.label, s.start, s.end))
         .collect();
+    // Hand-labelled word files (TIMIT's) let neighbours share a phone: the shared part goes to
+    // the first word. A word wholly inside the one before is still an error.
+    let mut words = words;
+    for i in 1..words.len() {
+        let prev_end = words[i - 1].end;
+        let w = &mut words[i];
+        if w.start < prev_end && w.end > prev_end {
+            w.start = prev_end;
+        }
+    }
     let cuts = Cuts {
         words,
         ..Cuts::default()
