@@ -345,7 +345,7 @@ fn strip_marks(alphabet: Alphabet, label: &str) -> String {
             .collect(),
         Alphabet::Espeak => label
             .chars()
-            .filter(|c| !matches!(c, '\'' | ',' | '%' | '=' | '!'))
+            .filter(|c| !matches!(c, '\'' | ',' | '%' | '=' | '!' | ';'))
             .collect(),
         _ => label.to_string(),
     }
@@ -418,6 +418,67 @@ const PHONE_SLICES: [&[Phone]; 41] = [
     &[Zh],
     &[Pau],
 ];
+
+/// Splits a phonemic transcription with no separators between phones (eSpeak NG's
+/// `espeak-ng -x` output, `wUd ju: l'aIk`, or IPA, `wʊd juː lˈaɪk`) into phones, word by word.
+/// Phones are found by longest match against the alphabet's table, after stress and syllable
+/// marks are removed; words are separated by white space.
+pub fn transcribe(alphabet: Alphabet, text: &str) -> Result<Vec<Vec<Phone>>, Error> {
+    let rows: Table = match table(alphabet) {
+        Some(rows) => rows,
+        None => {
+            // ARPAbet writes phones separated by spaces, one word per line or by `|`.
+            return Ok(vec![text
+                .split_whitespace()
+                .filter_map(Phone::from_arpabet)
+                .collect()]);
+        }
+    };
+    let mut words = Vec::new();
+    for (w, word) in text.split_whitespace().enumerate() {
+        let clean: Vec<char> = strip_marks(alphabet, word).chars().collect();
+        let mut phones = Vec::new();
+        let mut i = 0;
+        while i < clean.len() {
+            // eSpeak's pause marks (`_`, `_:`, `_!`) and word joiners name no phone.
+            if matches!(clean[i], '_' | '|') {
+                i += 1;
+                while i < clean.len() && matches!(clean[i], ':' | '!' | '_' | '|') {
+                    i += 1;
+                }
+                continue;
+            }
+            let mut best: Option<(usize, Mapped)> = None;
+            for len in (1..=5.min(clean.len() - i)).rev() {
+                let candidate: String = clean[i..i + len].iter().collect();
+                if let Some(row) = rows.iter().find(|row| row.0 == candidate) {
+                    best = Some((len, row.1));
+                    break;
+                }
+            }
+            let Some((len, mapped)) = best else {
+                let rest: String = clean[i..].iter().collect();
+                return Err(Error::Parse {
+                    at: Location::default(),
+                    message: format!(
+                        "no {} phone at '{rest}' in word {} ('{word}')",
+                        alphabet.name(),
+                        w + 1
+                    ),
+                });
+            };
+            match mapped {
+                Mapped::Phones(ps) => phones.extend_from_slice(ps),
+                Mapped::Closure(p) => phones.push(p),
+            }
+            i += len;
+        }
+        if !phones.is_empty() {
+            words.push(phones);
+        }
+    }
+    Ok(words)
+}
 
 /// A labelled span as a reader found it, before its label is mapped.
 #[derive(Debug, Clone, PartialEq)]
@@ -687,6 +748,35 @@ mod tests {
         .expect("lenient");
         assert_eq!(phones(&m), ["aa", "pau"]);
         assert!(m.warnings[0].to_string().contains("line 2"));
+    }
+
+    fn names(words: &[Vec<Phone>]) -> String {
+        words
+            .iter()
+            .map(|w| w.iter().map(|p| p.name()).collect::<Vec<_>>().join(" "))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    }
+
+    #[test]
+    fn espeak_and_ipa_transcriptions_split_into_phones() {
+        // `espeak-ng -q -x` and `--ipa` for "Would you like to see a movie with me" and
+        // "the apple" (en-us voice).
+        let espeak = transcribe(
+            Alphabet::Espeak,
+            "wUd ju: l'aIk t@ s'i:; a# m'u:vi wID m,i: D@2 'ap@L",
+        )
+        .expect("espeak");
+        let ipa = transcribe(
+            Alphabet::Ipa,
+            "wʊd juː lˈaɪk tə sˈiː ɐ mˈuːvi wɪð mˌiː ðə ˈæpəl",
+        )
+        .expect("ipa");
+        let want = "w uh d | y uw | l ay k | t ax | s iy | ax | m uw v iy | w ih dh | m iy | dh ax | ae p ax l";
+        assert_eq!(names(&espeak), want);
+        assert_eq!(names(&ipa), want);
+        let e = transcribe(Alphabet::Espeak, "wUd qq").unwrap_err();
+        assert!(e.to_string().contains("word 2"), "{e}");
     }
 
     #[test]
