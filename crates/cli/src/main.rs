@@ -13,6 +13,9 @@ use xsheet::export::{self, ExportOptions};
 use xsheet::rules::{self, Config, Rounding, Rules};
 use xsheet::{Alphabet, Cuts};
 
+mod audio;
+use audio::{EvalArgs, ProgressMode, SourceArgs};
+
 const AFTER_HELP: &str = "\
 Cut formats read (detected from the extension, else from the content; or give --cut-format):
   textgrid (.TextGrid), timit (.phn .wrd), htk (.lab), festival (.segs, end-time lists),
@@ -45,9 +48,15 @@ enum Command {
     /// Run the rules over phoneme cuts and write the frames.
     #[command(after_help = AFTER_HELP)]
     Animate(AnimateArgs),
-    /// Convert phoneme cuts from one format to another.
+    /// Find the phoneme cuts of a recording (with a transcript: forced alignment; without:
+    /// recognition), or convert cuts from one format to another (--convert).
     #[command(after_help = AFTER_HELP)]
     Cuts(CutsArgs),
+    /// The main job: a recording in, its mouth animation out (cuts, then rules, then export).
+    #[command(after_help = AFTER_HELP)]
+    Sync(SyncArgs),
+    /// Score alignment and recognition against hand-labelled speech.
+    Eval(EvalArgs),
 }
 
 /// How cut files are read.
@@ -106,6 +115,15 @@ struct AnimateArgs {
     /// ends. Its words are matched, in order, to the timed words.
     #[arg(long, value_name = "FILE")]
     text: Option<PathBuf>,
+    #[command(flatten)]
+    output: OutputArgs,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+/// What the rules do and what is written.
+#[derive(Args)]
+struct OutputArgs {
     /// Frames per second.
     #[arg(long, default_value_t = 30.0)]
     fps: f64,
@@ -127,15 +145,20 @@ struct AnimateArgs {
     /// Where to write; - for standard output.
     #[arg(short, long, value_name = "FILE", default_value = "-")]
     output: PathBuf,
-    #[command(flatten)]
-    read: ReadArgs,
 }
 
 #[derive(Args)]
 struct CutsArgs {
-    /// The cut file to convert.
+    /// A WAV recording (any rate, depth or channel count) to find the cuts of.
+    #[arg(
+        value_name = "AUDIO",
+        required_unless_present = "convert",
+        conflicts_with = "convert"
+    )]
+    audio: Option<PathBuf>,
+    /// A cut file to convert instead.
     #[arg(long, value_name = "FILE")]
-    convert: PathBuf,
+    convert: Option<PathBuf>,
     /// Word timings to add, when the cut file has none.
     #[arg(long, value_name = "FILE")]
     words: Option<PathBuf>,
@@ -147,13 +170,34 @@ struct CutsArgs {
     output: PathBuf,
     #[command(flatten)]
     read: ReadArgs,
+    #[command(flatten)]
+    source: SourceArgs,
+    /// Progress on long files: auto (a bar on a terminal), bar, json (lines on stderr), none.
+    #[arg(long, value_enum, default_value = "auto")]
+    progress: ProgressMode,
+}
+
+#[derive(Args)]
+struct SyncArgs {
+    /// The WAV recording.
+    #[arg(value_name = "AUDIO")]
+    audio: PathBuf,
+    #[command(flatten)]
+    source: SourceArgs,
+    #[command(flatten)]
+    output: OutputArgs,
+    /// Progress on long files: auto (a bar on a terminal), bar, json (lines on stderr), none.
+    #[arg(long, value_enum, default_value = "auto")]
+    progress: ProgressMode,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Animate(args) => animate(args),
-        Command::Cuts(args) => convert(args),
+        Command::Cuts(args) => cuts(args),
+        Command::Sync(args) => sync(args),
+        Command::Eval(args) => audio::eval(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -188,14 +232,9 @@ fn read_cuts(path: &Path, words: Option<&Path>, read: &ReadArgs) -> Result<Cuts>
 }
 
 fn animate(args: AnimateArgs) -> Result<()> {
-    let config = Config {
-        fps: args.fps,
-        rounding: args.rounding.parse::<Rounding>()?,
-        rules: args.rules.parse::<Rules>()?,
-        ..Config::default()
-    };
-    config.validate()?;
-    let exporter = export::exporter_for(&args.format)?;
+    // Check the settings before reading anything.
+    args.output.config()?;
+    export::exporter_for(&args.output.format)?;
     let mut cuts = read_cuts(&args.cuts, args.words.as_deref(), &args.read)?;
     if let Some(text) = &args.text {
         let transcript = std::fs::read_to_string(text)
@@ -212,23 +251,61 @@ fn animate(args: AnimateArgs) -> Result<()> {
             warn(format!("{}: {w}", text.display()));
         }
     }
-    let animation = rules::animate(&cuts, &config)?;
+    render_output(&cuts, &args.output, None)
+}
+
+fn sync(args: SyncArgs) -> Result<()> {
+    // Check the output settings before the slow part.
+    args.output.config()?;
+    export::exporter_for(&args.output.format)?;
+    let cuts = audio::cuts_from_audio(&args.audio, &args.source, args.progress)?;
+    let sound = args.audio.display().to_string();
+    render_output(&cuts, &args.output, Some(sound))
+}
+
+impl OutputArgs {
+    fn config(&self) -> Result<Config> {
+        let config = Config {
+            fps: self.fps,
+            rounding: self.rounding.parse::<Rounding>()?,
+            rules: self.rules.parse::<Rules>()?,
+            ..Config::default()
+        };
+        config.validate()?;
+        Ok(config)
+    }
+}
+
+fn render_output(cuts: &Cuts, out: &OutputArgs, sound_file: Option<String>) -> Result<()> {
+    let config = out.config()?;
+    let exporter = export::exporter_for(&out.format)?;
+    let animation = rules::animate(cuts, &config)?;
     let options = ExportOptions {
-        preston_blair: args.preston_blair,
-        sound_file: args.sound_file,
+        preston_blair: out.preston_blair,
+        sound_file: out.sound_file.clone().or(sound_file),
     };
-    write_output(&args.output, |out| {
-        exporter
-            .write(&animation, &options, out)
-            .map_err(Into::into)
+    write_output(&out.output, |w| {
+        exporter.write(&animation, &options, w).map_err(Into::into)
     })
 }
 
-fn convert(args: CutsArgs) -> Result<()> {
+fn cuts(args: CutsArgs) -> Result<()> {
     let writer = cuts::writer_for(&args.format)?;
-    let cuts = read_cuts(&args.convert, args.words.as_deref(), &args.read)?;
+    let found = match (&args.audio, &args.convert) {
+        (Some(audio), _) => {
+            let mut found = audio::cuts_from_audio(audio, &args.source, args.progress)?;
+            if let Some(words) = &args.words {
+                found.words = cuts::read_words_file(words, None)?;
+            }
+            found
+        }
+        (None, Some(file)) => read_cuts(file, args.words.as_deref(), &args.read)?,
+        (None, None) => {
+            bail!("give a recording (xsheet cuts AUDIO) or a cut file (--convert FILE)")
+        }
+    };
     write_output(&args.output, |out| {
-        writer.write(&cuts, out).map_err(Into::into)
+        writer.write(&found, out).map_err(Into::into)
     })
 }
 

@@ -102,7 +102,9 @@ pub struct Aligner {
 
 impl std::fmt::Debug for Aligner {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Aligner").field("model", &self.model).finish()
+        f.debug_struct("Aligner")
+            .field("model", &self.model)
+            .finish()
     }
 }
 
@@ -151,11 +153,19 @@ impl Aligner {
             .ok_or_else(|| Error::Config("no decoder".into()))
     }
 
-    /// The JSGF grammar for a word sequence.
-    pub fn grammar(words: &[Pronounced]) -> String {
+    /// The JSGF grammar for a word sequence. Words from `required` on may be left out, from the
+    /// end: they are nested optionals (`[ <w5> [ <w6> ] ]`), so the path takes a prefix of them.
+    pub fn grammar(words: &[Pronounced], required: usize) -> String {
+        let required = required.min(words.len());
         let mut g = String::from("#JSGF V1.0;\ngrammar align;\npublic <utt> = [ ph_pau ]");
-        for i in 0..words.len() {
+        for i in 0..required {
             let _ = write!(g, " <w{i}> [ ph_pau ]");
+        }
+        for i in required..words.len() {
+            let _ = write!(g, " [ <w{i}> [ ph_pau ]");
+        }
+        for _ in required..words.len() {
+            g.push_str(" ]");
         }
         g.push_str(";\n");
         for (i, w) in words.iter().enumerate() {
@@ -180,11 +190,23 @@ impl Aligner {
         words: &[Pronounced],
         offset: f64,
     ) -> Result<Option<Alignment>, Error> {
+        self.align_prefix(samples, words, words.len(), offset)
+    }
+
+    /// Like [`Aligner::align`], but only the first `required` words must be heard; the
+    /// alignment's `words` tells how many were.
+    pub fn align_prefix(
+        &mut self,
+        samples: &[i16],
+        words: &[Pronounced],
+        required: usize,
+        offset: f64,
+    ) -> Result<Option<Alignment>, Error> {
         if words.is_empty() || samples.is_empty() {
             return Ok(None);
         }
-        let grammar = Self::grammar(words);
-        let needed: usize = words
+        let grammar = Self::grammar(words, required);
+        let needed: usize = words[..required.min(words.len())]
             .iter()
             .map(|w| w.prons.iter().map(Vec::len).min().unwrap_or(0))
             .sum();
@@ -205,7 +227,7 @@ impl Aligner {
                 continue; // a partial path: the search did not reach the grammar's end
             }
             let duration = samples.len() as f64 / 16_000.0;
-            if let Some(a) = build(&phones, words, offset, duration, self.shift) {
+            if let Some(a) = build(&phones, words, required, offset, duration, self.shift) {
                 return Ok(Some(a));
             }
         }
@@ -217,6 +239,7 @@ impl Aligner {
 fn build(
     phones: &[(Phone, &Segment)],
     words: &[Pronounced],
+    required: usize,
     offset: f64,
     duration: f64,
     shift: f64,
@@ -240,17 +263,28 @@ fn build(
         t = end;
     }
     // Leading audio before the first segment belongs to the first cut.
-    let spans = parse_words(&cuts, words)?;
+    let spans = (required.min(words.len())..=words.len())
+        .rev()
+        .find_map(|m| parse_words(&cuts, &words[..m]))?;
     let words = spans
         .into_iter()
         .zip(words)
-        .map(|((first, last), w)| WordCut::new(w.word.clone(), cuts[first].start + offset, cuts[last].end + offset))
+        .map(|((first, last), w)| {
+            WordCut::new(
+                w.word.clone(),
+                cuts[first].start + offset,
+                cuts[last].end + offset,
+            )
+        })
         .collect();
     for c in &mut cuts {
         c.start += offset;
         c.end += offset;
     }
-    Some(Alignment { phones: cuts, words })
+    Some(Alignment {
+        phones: cuts,
+        words,
+    })
 }
 
 /// For each word, the range of cut indices (first, last) of its phones, by matching the decoded
@@ -313,8 +347,10 @@ mod tests {
                 prons: vec![pron("hh ay d")],
             },
         ];
-        let g = Aligner::grammar(&words);
+        let g = Aligner::grammar(&words, 2);
         assert!(g.contains("public <utt> = [ ph_pau ] <w0> [ ph_pau ] <w1> [ ph_pau ];"));
+        let g = Aligner::grammar(&words, 0);
+        assert!(g.contains("public <utt> = [ ph_pau ] [ <w0> [ ph_pau ] [ <w1> [ ph_pau ] ] ];"));
         assert!(g.contains("<w0> = ( ph_ah ) | ( ph_ey );"));
         assert!(g.contains("<w1> = ( ph_hh ph_ay ph_d );"));
     }

@@ -56,7 +56,10 @@ impl Dictionary {
                 pron.push(phone);
             }
             if pron.is_empty() {
-                return Err(Error::parse(i + 1, format!("'{word}' has no pronunciation")));
+                return Err(Error::parse(
+                    i + 1,
+                    format!("'{word}' has no pronunciation"),
+                ));
             }
             words.entry(word.to_lowercase()).or_default().push(pron);
         }
@@ -92,7 +95,10 @@ mod tests {
     fn reads_alternatives() {
         let d = Dictionary::parse("a AH\na(2) EY\nhide HH AY D\n").expect("parses");
         assert_eq!(d.get("A").map(<[_]>::len), Some(2));
-        assert_eq!(d.get("hide,"), Some(&[vec![Phone::Hh, Phone::Ay, Phone::D]][..]));
+        assert_eq!(
+            d.get("hide,"),
+            Some(&[vec![Phone::Hh, Phone::Ay, Phone::D]][..])
+        );
         assert!(Dictionary::parse("x QQ\n").is_err());
     }
 }

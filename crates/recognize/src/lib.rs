@@ -1,5 +1,18 @@
 //! Phoneme sources: audio (and, where known, a transcript) in, phone and word cuts out.
+//!
+//! Each source is one module behind the [`PhonemeSource`] trait: [`file::FileCuts`] (cuts from
+//! a file), [`pocketsphinx::PocketSphinx`] (forced alignment, and recognition, with the embedded
+//! CMU PocketSphinx), and [`external::External`] (any program that prints cuts).
 
 pub mod align;
 pub mod dict;
+pub mod external;
+pub mod file;
+pub mod g2p;
+pub mod pocketsphinx;
 pub mod recognize;
+pub mod source;
+pub mod vad;
+
+pub use pocketsphinx::{PocketSphinx, Recognizer};
+pub use source::{Audio, PhonemeSource};

@@ -44,7 +44,12 @@ impl Model {
             lm: base.join("en-us.lm.bin"),
             phone_lm: base.join("en-us-phone.lm.bin"),
         };
-        for path in [&model.hmm.join("mdef"), &model.dict, &model.lm, &model.phone_lm] {
+        for path in [
+            &model.hmm.join("mdef"),
+            &model.dict,
+            &model.lm,
+            &model.phone_lm,
+        ] {
             if !path.exists() {
                 return Err(Error::Config(format!(
                     "the PocketSphinx model is not installed: {} is missing (Debian: apt-get install pocketsphinx-en-us; or set XSHEET_SPHINX_MODEL)",
@@ -181,7 +186,9 @@ impl Decoder {
         let p = cstring("path", path_str(path)?)?;
         // SAFETY: valid decoder and C strings.
         let rc = unsafe { ffi::ps_set_lm_file(self.ps.as_ptr(), n.as_ptr(), p.as_ptr()) };
-        self.check(rc, || format!("cannot load the language model {}", path.display()))
+        self.check(rc, || {
+            format!("cannot load the language model {}", path.display())
+        })
     }
 
     /// Adds an allphone search with a phone language model from a file, as the search `name`.
@@ -190,7 +197,9 @@ impl Decoder {
         let p = cstring("path", path_str(path)?)?;
         // SAFETY: valid decoder and C strings.
         let rc = unsafe { ffi::ps_set_allphone_file(self.ps.as_ptr(), n.as_ptr(), p.as_ptr()) };
-        self.check(rc, || format!("cannot load the phone model {}", path.display()))
+        self.check(rc, || {
+            format!("cannot load the phone model {}", path.display())
+        })
     }
 
     /// Makes the search `name` the active one.

@@ -1,0 +1,432 @@
+//! Streaming a WAV file as 16 kHz mono.
+
+use std::fmt;
+use std::fs::File;
+use std::io::{BufReader, Cursor, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use xsheet_core::{Error, Location, Result, Warning};
+
+use crate::header::{self, HeaderError, Layout};
+use crate::resample::{output_len_for, plan};
+use crate::{Resampler16k, SampleFormat, TARGET_RATE};
+
+/// The frames decoded at a time by [`WavSource::read_chunk`].
+pub const READ_FRAMES: usize = 4096;
+
+/// The input chunk, in frames, that a file's resampler aims for.
+const FILE_CHUNK: usize = 4096;
+
+/// Bytes of read buffer between the file and the decoder.
+const IO_BUFFER: usize = 64 * 1024;
+
+/// What a WAV file holds, from its header.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WavInfo {
+    /// The file (or the name given to [`WavSource::from_reader`]).
+    pub path: PathBuf,
+    /// Frames a second.
+    pub sample_rate: u32,
+    /// Channels (mixed down to mono by averaging).
+    pub channels: u16,
+    /// Integer or float samples.
+    pub format: SampleFormat,
+    /// Bits each sample is stored in: 8, 16, 24 or 32.
+    pub bits_per_sample: u16,
+    /// Bits of each sample that carry signal (fewer than `bits_per_sample` only in
+    /// WAVE_FORMAT_EXTENSIBLE files, such as 20 in 24).
+    pub valid_bits: u16,
+    /// Whether the fmt chunk is WAVE_FORMAT_EXTENSIBLE.
+    pub extensible: bool,
+    /// The frames that will be decoded: the whole frames that are in the file.
+    pub frames: u64,
+    /// The frames the data chunk's header claims (more than `frames` when the file is truncated).
+    pub declared_frames: u64,
+    /// Whether the data chunk is cut short (it is decoded as far as it goes).
+    pub truncated: bool,
+    /// What was not right but could be read past, and what was done about it.
+    pub warnings: Vec<Warning>,
+}
+
+impl WavInfo {
+    /// The length of the audio in seconds.
+    pub fn duration_secs(&self) -> f64 {
+        self.frames as f64 / f64::from(self.sample_rate.max(1))
+    }
+
+    /// The length of the audio.
+    pub fn duration(&self) -> Duration {
+        Duration::from_secs_f64(self.duration_secs())
+    }
+
+    /// The number of 16 kHz samples it decodes to: `round(frames × 16000 / sample_rate)`.
+    pub fn output_len(&self) -> u64 {
+        output_len_for(self.frames, self.sample_rate)
+    }
+
+    /// The format in words, such as "16-bit integer PCM" or "24-bit integer in 32-bit
+    /// containers (WAVE_FORMAT_EXTENSIBLE)".
+    pub fn format_name(&self) -> String {
+        let kind = match self.format {
+            SampleFormat::Int => "integer",
+            SampleFormat::Float => "float",
+        };
+        let mut s = if self.valid_bits == self.bits_per_sample {
+            format!("{}-bit {kind}", self.bits_per_sample)
+        } else {
+            format!(
+                "{}-bit {kind} in {}-bit containers",
+                self.valid_bits, self.bits_per_sample
+            )
+        };
+        if self.format == SampleFormat::Int && self.valid_bits == self.bits_per_sample {
+            s.push_str(" PCM");
+        }
+        if self.extensible {
+            s.push_str(" (WAVE_FORMAT_EXTENSIBLE)");
+        }
+        s
+    }
+}
+
+impl fmt::Display for WavInfo {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: {} Hz, {} channel{}, {}, {:.3} s",
+            self.path.display(),
+            self.sample_rate,
+            self.channels,
+            if self.channels == 1 { "" } else { "s" },
+            self.format_name(),
+            self.duration_secs()
+        )?;
+        if self.truncated {
+            write!(f, " (truncated)")?;
+        }
+        Ok(())
+    }
+}
+
+/// A whole file at 16 kHz mono, from [`read_all_16k`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Audio {
+    /// The samples, in [-1, 1].
+    pub samples: Vec<f32>,
+    /// Always [`TARGET_RATE`], 16000 Hz.
+    pub rate: u32,
+    /// What the file was.
+    pub source: WavInfo,
+}
+
+impl Audio {
+    /// The length in seconds.
+    pub fn duration_secs(&self) -> f64 {
+        self.samples.len() as f64 / f64::from(self.rate.max(1))
+    }
+
+    /// Whether the peak is below -60 dBFS (see [`crate::is_silent`]).
+    pub fn is_silent(&self) -> bool {
+        crate::is_silent(&self.samples)
+    }
+
+    /// The peak level in dBFS (see [`crate::peak_dbfs`]).
+    pub fn peak_dbfs(&self) -> f32 {
+        crate::peak_dbfs(&self.samples)
+    }
+
+    /// The samples as 16-bit integers (see [`crate::to_i16`]).
+    pub fn to_i16(&self) -> Vec<i16> {
+        crate::to_i16(&self.samples)
+    }
+}
+
+/// Reads a whole WAV file as 16 kHz mono. Fine for utterance-length files; for long ones, stream
+/// with [`WavSource`].
+pub fn read_all_16k(path: impl AsRef<Path>) -> Result<Audio> {
+    let mut source = WavSource::open(path)?;
+    let len = usize::try_from(source.info().output_len()).unwrap_or(usize::MAX);
+    let mut samples = Vec::with_capacity(len.saturating_add(16).min(1 << 30));
+    while source.read_chunk(&mut samples)? > 0 {}
+    Ok(Audio {
+        samples,
+        rate: TARGET_RATE,
+        source: source.info,
+    })
+}
+
+/// A WAV file being read as 16 kHz mono, a chunk at a time.
+///
+/// Memory is fixed when the first chunk is read (one [`READ_FRAMES`] block of decoded samples,
+/// the resampler's two chunks and a 64 KiB read buffer), whatever the file's length.
+pub struct WavSource {
+    info: WavInfo,
+    decoder: Decoder,
+    resampler: Option<Resampler16k>,
+    done: bool,
+}
+
+impl fmt::Debug for WavSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("WavSource")
+            .field("info", &self.info)
+            .field("frames_left", &self.decoder.frames_left)
+            .field("resampler", &self.resampler)
+            .field("done", &self.done)
+            .finish()
+    }
+}
+
+struct Decoder {
+    reader: hound::WavReader<Box<dyn Read + Send>>,
+    format: SampleFormat,
+    channels: usize,
+    /// 1 / full scale of the integer container, over the channel count.
+    scale: f64,
+    frames_left: u64,
+    mono: Vec<f32>,
+    clipped: u64,
+    path: PathBuf,
+}
+
+fn at(path: &Path) -> Location {
+    Location::default().in_file(path)
+}
+
+fn parse_error(path: &Path, message: impl Into<String>) -> Error {
+    Error::Parse {
+        at: at(path),
+        message: message.into(),
+    }
+}
+
+fn io_error(path: &Path, source: std::io::Error) -> Error {
+    Error::Io {
+        at: at(path),
+        source,
+    }
+}
+
+fn hound_error(path: &Path, e: hound::Error) -> Error {
+    match e {
+        hound::Error::IoError(source) => io_error(path, source),
+        hound::Error::FormatError(m) => parse_error(path, format!("invalid WAV: {m}")),
+        other => parse_error(path, format!("cannot decode: {other}")),
+    }
+}
+
+impl WavSource {
+    /// Opens a WAV file and reads its header. Nothing is decoded yet.
+    pub fn open(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let file = File::open(path).map_err(|e| io_error(path, e))?;
+        Self::from_reader(BufReader::with_capacity(IO_BUFFER, file), path)
+    }
+
+    /// Reads a WAV from any seekable reader (a `Cursor` over bytes in memory, say); `name` is
+    /// what errors and warnings call it.
+    pub fn from_reader<R>(mut reader: R, name: impl Into<PathBuf>) -> Result<Self>
+    where
+        R: Read + Seek + Send + 'static,
+    {
+        let path: PathBuf = name.into();
+        let file_len = reader
+            .seek(SeekFrom::End(0))
+            .map_err(|e| io_error(&path, e))?;
+        let layout = header::walk(&mut reader, file_len).map_err(|e| match e {
+            HeaderError::Io(e) => io_error(&path, e),
+            HeaderError::Bad(m) => parse_error(&path, m),
+        })?;
+        let Layout {
+            fmt,
+            data_offset,
+            declared_len,
+            usable_len,
+            warnings,
+        } = layout;
+        reader
+            .seek(SeekFrom::Start(data_offset))
+            .map_err(|e| io_error(&path, e))?;
+        // The walk capped the data at 4 GiB, so this always fits.
+        let data_len = u32::try_from(usable_len).unwrap_or(u32::MAX);
+        let canonical = header::canonical_header(&fmt, data_len);
+        let stream: Box<dyn Read + Send> =
+            Box::new(Cursor::new(canonical).chain(reader.take(u64::from(data_len))));
+        let hound_reader = hound::WavReader::new(stream).map_err(|e| hound_error(&path, e))?;
+
+        let block = u64::from(fmt.block_align);
+        let frames = u64::from(data_len) / block;
+        let declared_frames = declared_len / block;
+        let info = WavInfo {
+            path: path.clone(),
+            sample_rate: fmt.rate,
+            channels: fmt.channels,
+            format: fmt.format,
+            bits_per_sample: fmt.container_bits,
+            valid_bits: fmt.valid_bits,
+            extensible: fmt.extensible,
+            frames,
+            declared_frames,
+            truncated: declared_frames > frames,
+            warnings: warnings
+                .into_iter()
+                .map(|message| Warning {
+                    at: at(&path),
+                    message,
+                })
+                .collect(),
+        };
+        let full_scale = match fmt.format {
+            SampleFormat::Int => (1u64 << (fmt.container_bits - 1)) as f64,
+            SampleFormat::Float => 1.0,
+        };
+        let decoder = Decoder {
+            reader: hound_reader,
+            format: fmt.format,
+            channels: usize::from(fmt.channels),
+            scale: 1.0 / (full_scale * f64::from(fmt.channels)),
+            frames_left: frames,
+            mono: Vec::with_capacity(READ_FRAMES),
+            clipped: 0,
+            path,
+        };
+        Ok(WavSource {
+            info,
+            decoder,
+            resampler: None,
+            done: false,
+        })
+    }
+
+    /// What the file holds.
+    pub fn info(&self) -> &WavInfo {
+        &self.info
+    }
+
+    /// The delay the resampler adds and this reader removes, in 16 kHz samples (0 at 16 kHz in).
+    pub fn resampler_delay(&self) -> usize {
+        if self.info.sample_rate == TARGET_RATE {
+            0
+        } else {
+            plan(self.info.sample_rate, FILE_CHUNK).1 / 2
+        }
+    }
+
+    /// The 16 kHz samples given out so far.
+    pub fn position(&self) -> u64 {
+        self.resampler.as_ref().map_or(0, Resampler16k::samples_out)
+    }
+
+    /// Float samples whose channel average was outside [-1, 1] and was clipped, so far.
+    pub fn clipped_samples(&self) -> u64 {
+        self.decoder.clipped
+    }
+
+    /// The `f32` samples the internal buffers have room for (the decoded block and the
+    /// resampler's chunks). It is fixed once the first chunk is read.
+    pub fn buffer_capacity(&self) -> usize {
+        self.decoder.mono.capacity()
+            + self
+                .resampler
+                .as_ref()
+                .map_or(0, Resampler16k::buffer_capacity)
+    }
+
+    /// Decodes the next block and pushes the 16 kHz mono samples it gives onto `out` (appending;
+    /// clear `out` between calls to keep memory bounded). Returns how many were pushed: 0 only at
+    /// the end of the file, when the whole output has been given. After an error, returns 0.
+    pub fn read_chunk(&mut self, out: &mut Vec<f32>) -> Result<usize> {
+        if self.done {
+            return Ok(0);
+        }
+        let before = out.len();
+        let result = self.fill(out);
+        if result.is_err() {
+            self.done = true;
+        }
+        result.map(|()| out.len() - before)
+    }
+
+    fn fill(&mut self, out: &mut Vec<f32>) -> Result<()> {
+        let before = out.len();
+        if self.resampler.is_none() {
+            let r = Resampler16k::with_chunk(self.info.sample_rate, 1, FILE_CHUNK)
+                .map_err(|e| parse_error(&self.info.path, e.to_string()))?;
+            self.resampler = Some(r);
+        }
+        let Some(resampler) = self.resampler.as_mut() else {
+            return Ok(());
+        };
+        loop {
+            if self.decoder.frames_left == 0 {
+                resampler.finish(out)?;
+                self.done = true;
+                return Ok(());
+            }
+            self.decoder.decode_block()?;
+            resampler.process(&self.decoder.mono, out)?;
+            if out.len() > before {
+                return Ok(());
+            }
+        }
+    }
+}
+
+impl Decoder {
+    /// Decodes up to [`READ_FRAMES`] frames into `mono`, averaging the channels.
+    fn decode_block(&mut self) -> Result<()> {
+        self.mono.clear();
+        let frames = self.frames_left.min(READ_FRAMES as u64) as usize;
+        let ch = self.channels;
+        let scale = self.scale;
+        let mut ended = false;
+        match self.format {
+            SampleFormat::Int => {
+                let mut samples = self.reader.samples::<i32>();
+                'frames: for _ in 0..frames {
+                    let mut sum: i64 = 0;
+                    for _ in 0..ch {
+                        match samples.next() {
+                            Some(Ok(v)) => sum += i64::from(v),
+                            Some(Err(e)) => return Err(hound_error(&self.path, e)),
+                            None => {
+                                ended = true;
+                                break 'frames;
+                            }
+                        }
+                    }
+                    self.mono.push((sum as f64 * scale) as f32);
+                }
+            }
+            SampleFormat::Float => {
+                let mut samples = self.reader.samples::<f32>();
+                'frames: for _ in 0..frames {
+                    let mut sum: f64 = 0.0;
+                    for _ in 0..ch {
+                        match samples.next() {
+                            Some(Ok(v)) if v.is_finite() => sum += f64::from(v),
+                            Some(Ok(_)) => {}
+                            Some(Err(e)) => return Err(hound_error(&self.path, e)),
+                            None => {
+                                ended = true;
+                                break 'frames;
+                            }
+                        }
+                    }
+                    let mean = sum * scale;
+                    if !(-1.0..=1.0).contains(&mean) {
+                        self.clipped += 1;
+                    }
+                    self.mono.push(mean.clamp(-1.0, 1.0) as f32);
+                }
+            }
+        }
+        self.frames_left = if ended {
+            0
+        } else {
+            self.frames_left - frames as u64
+        };
+        Ok(())
+    }
+}

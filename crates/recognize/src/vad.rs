@@ -1,0 +1,152 @@
+//! Splitting long audio at pauses, so that no utterance given to the decoder is longer than
+//! about 20 s (PocketSphinx's search and batch normalisation both want utterance-sized input).
+
+use std::ops::Range;
+
+/// 10 ms frames at 16 kHz.
+const FRAME: usize = 160;
+
+/// The longest utterance, in samples (20 s).
+pub const MAX_UTTERANCE: usize = 20 * 16_000;
+
+/// Log energy per 10 ms frame.
+fn energies(samples: &[i16]) -> Vec<f32> {
+    samples
+        .chunks(FRAME)
+        .map(|c| {
+            let e: f64 =
+                c.iter().map(|&s| f64::from(s) * f64::from(s)).sum::<f64>() / c.len() as f64;
+            (10.0 * (e + 1.0).log10()) as f32
+        })
+        .collect()
+}
+
+/// Frames below this level are silence: a third of the way from the noise floor (10th
+/// percentile) to the speech level (95th percentile).
+fn threshold(e: &[f32]) -> f32 {
+    let mut sorted = e.to_vec();
+    sorted.sort_by(f32::total_cmp);
+    let at = |q: f64| sorted[((sorted.len() - 1) as f64 * q) as usize];
+    let (floor, speech) = (at(0.10), at(0.95));
+    floor + (speech - floor) / 3.0
+}
+
+/// The silent runs of at least `min_frames` frames, as frame ranges.
+fn pauses(e: &[f32], min_frames: usize) -> Vec<Range<usize>> {
+    let th = threshold(e);
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, &v) in e.iter().enumerate() {
+        match (v < th, start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                if i - s >= min_frames {
+                    out.push(s..i);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        if e.len() - s >= min_frames {
+            out.push(s..e.len());
+        }
+    }
+    out
+}
+
+/// Splits `samples` into utterances of at most `max` samples, cutting in the middle of pauses
+/// (the longest pause in reach first). Where no pause is in reach, cuts at `max`.
+#[allow(clippy::single_range_in_vec_init)] // a list of ranges that may hold one
+pub fn split(samples: &[i16], max: usize) -> Vec<Range<usize>> {
+    if samples.len() <= max {
+        return vec![0..samples.len()];
+    }
+    let e = energies(samples);
+    let candidates: Vec<(usize, usize)> = pauses(&e, 15)
+        .into_iter()
+        .map(|r| (((r.start + r.end) / 2) * FRAME, r.len()))
+        .collect();
+    let mut out = Vec::new();
+    let mut start = 0;
+    while samples.len() - start > max {
+        let limit = start + max;
+        // Prefer a long pause in the second half of the window, so utterances are not tiny.
+        let best = candidates
+            .iter()
+            .filter(|(at, _)| *at > start + max / 3 && *at <= limit)
+            .max_by_key(|(_, len)| *len)
+            .map(|(at, _)| *at);
+        let cut = best.unwrap_or(limit);
+        out.push(start..cut);
+        start = cut;
+    }
+    out.push(start..samples.len());
+    out
+}
+
+/// The share of 10 ms frames that are speech in a range (for giving words to utterances in
+/// proportion to how much is said in each).
+pub fn speech_frames(samples: &[i16]) -> usize {
+    let e = energies(samples);
+    if e.is_empty() {
+        return 0;
+    }
+    let th = threshold(&e);
+    e.iter().filter(|&&v| v >= th).count()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bursts of "speech" (a loud tone) separated by silences of the given lengths (seconds).
+    fn signal(parts: &[(f64, bool)]) -> Vec<i16> {
+        let mut out = Vec::new();
+        for &(secs, loud) in parts {
+            let n = (secs * 16_000.0) as usize;
+            for i in 0..n {
+                let v = if loud {
+                    (8000.0 * (i as f64 * 0.2).sin()) as i16
+                } else {
+                    ((i * 7919) % 21) as i16 - 10
+                };
+                out.push(v);
+            }
+        }
+        out
+    }
+
+    #[test]
+    #[allow(clippy::single_range_in_vec_init)]
+    fn short_audio_is_one_utterance() {
+        let s = signal(&[(3.0, true)]);
+        assert_eq!(split(&s, MAX_UTTERANCE), vec![0..s.len()]);
+    }
+
+    #[test]
+    fn long_audio_splits_in_pauses() {
+        let s = signal(&[
+            (12.0, true),
+            (0.5, false),
+            (12.0, true),
+            (0.8, false),
+            (12.0, true),
+        ]);
+        let parts = split(&s, MAX_UTTERANCE);
+        assert_eq!(parts.len(), 3);
+        let first_cut = parts[0].end as f64 / 16_000.0;
+        assert!((12.0..12.5).contains(&first_cut), "{first_cut}");
+        assert!(parts.iter().all(|r| r.len() <= MAX_UTTERANCE));
+        assert_eq!(parts.last().map(|r| r.end), Some(s.len()));
+    }
+
+    #[test]
+    fn no_pause_means_a_hard_cut() {
+        let s = signal(&[(45.0, true)]);
+        let parts = split(&s, MAX_UTTERANCE);
+        assert_eq!(parts.len(), 3);
+        assert!(parts.iter().all(|r| r.len() <= MAX_UTTERANCE));
+    }
+}
