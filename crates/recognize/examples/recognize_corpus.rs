@@ -17,7 +17,16 @@ fn main() {
     let dict = Dictionary::load(&model.dict).expect("dict");
     let mut aligner = Aligner::new(model.clone()).expect("aligner");
     let mut words_rec = if mode == "words" {
-        Some(WordRecognizer::new(&model, fast).expect("rec"))
+        {
+            let extra = std::env::var("ARGS").unwrap_or_default();
+            let parts: Vec<&str> = extra.split_whitespace().collect();
+            let pairs: Vec<(&str, &str)> = parts
+                .chunks(2)
+                .filter(|c| c.len() == 2)
+                .map(|c| (c[0], c[1]))
+                .collect();
+            Some(WordRecognizer::with_args(&model, fast, &pairs).expect("rec"))
+        }
     } else {
         None
     };

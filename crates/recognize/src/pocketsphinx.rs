@@ -132,6 +132,12 @@ impl PocketSphinx {
             words.push(self.pronounce(&w.word)?);
         }
         let samples = audio.samples;
+        if is_silent(samples) {
+            return Ok(Cuts {
+                phones: silence(0.0, samples.len()).phones,
+                ..Cuts::default()
+            });
+        }
         let parts = vad::split(samples, vad::MAX_UTTERANCE);
         let speech: Vec<usize> = parts
             .iter()
@@ -212,6 +218,10 @@ impl PocketSphinx {
     }
 
     fn recognize_chunk(&mut self, chunk: &[i16], offset: f64) -> Result<Alignment, Error> {
+        // Below -60 dBFS nothing is said; a decoder would still find words in it.
+        if is_silent(chunk) {
+            return Ok(silence(offset, chunk.len()));
+        }
         if self.recognizer == Recognizer::Words {
             if self.words.is_none() {
                 self.words = Some(WordRecognizer::new(&self.model, true)?);
@@ -243,6 +253,11 @@ impl PocketSphinx {
             words: Vec::new(),
         })
     }
+}
+
+/// Peak below -60 dBFS.
+fn is_silent(samples: &[i16]) -> bool {
+    samples.iter().all(|&s| s.unsigned_abs() < 33)
 }
 
 fn silence(offset: f64, samples: usize) -> Alignment {

@@ -52,6 +52,15 @@ impl WordRecognizer {
     /// and third passes (`-fwdflat no -bestpath no`), which costs a little accuracy for about a
     /// third of the time.
     pub fn new(model: &Model, fast: bool) -> Result<WordRecognizer, Error> {
+        Self::with_args(model, fast, &[])
+    }
+
+    /// Like [`WordRecognizer::new`], with more PocketSphinx options.
+    pub fn with_args(
+        model: &Model,
+        fast: bool,
+        extra: &[(&str, &str)],
+    ) -> Result<WordRecognizer, Error> {
         let hmm = model.hmm.display().to_string();
         let dict = model.dict.display().to_string();
         let lm = model.lm.display().to_string();
@@ -64,6 +73,7 @@ impl WordRecognizer {
         if fast {
             args.extend([("-fwdflat", "no"), ("-bestpath", "no")]);
         }
+        args.extend_from_slice(extra);
         Ok(WordRecognizer {
             decoder: Decoder::new(&args)?,
         })
