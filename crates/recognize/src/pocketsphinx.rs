@@ -170,6 +170,19 @@ impl PocketSphinx {
             let aligned = self
                 .aligner
                 .align_prefix(chunk, &rest[..take], required, offset)?;
+            if std::env::var_os("XSHEET_DEBUG").is_some() {
+                eprintln!(
+                    "xsheet: utterance {k}: {:.2}-{:.2} s, words {next}+{required}..{take}: {}",
+                    offset,
+                    offset + chunk.len() as f64 / 16_000.0,
+                    aligned
+                        .as_ref()
+                        .map_or("not aligned".to_string(), |a| format!(
+                            "{} words aligned",
+                            a.words.len()
+                        ))
+                );
+            }
             let piece = match aligned {
                 Some(a) => {
                     next += a.words.len();
