@@ -74,6 +74,80 @@ pub fn model_phone(phone: Phone) -> &'static str {
     }
 }
 
+/// One position of a pronunciation as the grammar allows it: one or two phones, maybe none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Slot {
+    first: Phone,
+    or: Option<Phone>,
+    optional: bool,
+}
+
+impl Slot {
+    fn matches(&self, p: Phone) -> bool {
+        self.first == p || self.or == Some(p)
+    }
+}
+
+/// A dictionary pronunciation with the variation of American speech that hand labels show
+/// often and the dictionary does not:
+/// - a reduced vowel: `ah` may be `ih` (TIMIT's `ix`);
+/// - flapping: a `t` between a vowel (or `r`) and a vowel may be `d` (TIMIT's `dx`);
+/// - a word-final `t` or `d` after a consonant may be dropped ("las' night").
+///
+/// The decoder picks what it hears.
+fn pattern(pron: &[Phone]) -> Vec<Slot> {
+    let n = pron.len();
+    (0..n)
+        .map(|i| {
+            let p = pron[i];
+            let prev = i.checked_sub(1).map(|j| pron[j]);
+            let next = pron.get(i + 1).copied();
+            let mut slot = Slot {
+                first: p,
+                or: None,
+                optional: false,
+            };
+            match p {
+                Phone::Ah => slot.or = Some(Phone::Ih),
+                Phone::T
+                    if prev.is_some_and(|q| q.is_vowel() || q == Phone::R)
+                        && next.is_some_and(Phone::is_vowel) =>
+                {
+                    slot.or = Some(Phone::D);
+                }
+                Phone::T | Phone::D
+                    if i + 1 == n && n >= 3 && prev.is_some_and(|q| !q.is_vowel()) =>
+                {
+                    slot.optional = true;
+                }
+                _ => {}
+            }
+            slot
+        })
+        .collect()
+}
+
+/// The positions after matching `pattern` against `seq` from `k`.
+fn ends(pattern: &[Slot], seq: &[Phone], k: usize) -> Vec<usize> {
+    let mut at = vec![k];
+    for slot in pattern {
+        let mut next = Vec::with_capacity(at.len() + 1);
+        for &pos in &at {
+            if pos < seq.len() && slot.matches(seq[pos]) && !next.contains(&(pos + 1)) {
+                next.push(pos + 1);
+            }
+            if slot.optional && !next.contains(&pos) {
+                next.push(pos);
+            }
+        }
+        if next.is_empty() {
+            return next;
+        }
+        at = next;
+    }
+    at
+}
+
 /// A word to align and the pronunciations it may have.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pronounced {
@@ -172,8 +246,16 @@ impl Aligner {
             let _ = write!(g, "<w{i}> =");
             for (j, pron) in w.prons.iter().enumerate() {
                 g.push_str(if j == 0 { " (" } else { " | (" });
-                for &p in pron {
-                    let _ = write!(g, " {}", token(p));
+                for slot in pattern(pron) {
+                    let one = match slot.or {
+                        Some(q) => format!("( {} | {} )", token(slot.first), token(q)),
+                        None => token(slot.first),
+                    };
+                    if slot.optional {
+                        let _ = write!(g, " [ {one} ]");
+                    } else {
+                        let _ = write!(g, " {one}");
+                    }
                 }
                 g.push_str(" )");
             }
@@ -208,7 +290,13 @@ impl Aligner {
         let grammar = Self::grammar(words, required);
         let needed: usize = words[..required.min(words.len())]
             .iter()
-            .map(|w| w.prons.iter().map(Vec::len).min().unwrap_or(0))
+            .map(|w| {
+                w.prons
+                    .iter()
+                    .map(|p| pattern(p).iter().filter(|s| !s.optional).count())
+                    .min()
+                    .unwrap_or(0)
+            })
             .sum();
         for which in 0..BEAMS.len() {
             let decoder = self.decoder(which)?;
@@ -304,9 +392,10 @@ fn parse_words(cuts: &[PhoneCut], words: &[Pronounced]) -> Option<Vec<(usize, us
                 continue;
             }
             for pron in &word.prons {
-                let end = k + pron.len();
-                if end <= n && seq[k..end] == pron[..] && from[w + 1][end].is_none() {
-                    from[w + 1][end] = Some(k);
+                for end in ends(&pattern(pron), &seq, k) {
+                    if end > k && from[w + 1][end].is_none() {
+                        from[w + 1][end] = Some(k);
+                    }
                 }
             }
         }
@@ -351,8 +440,23 @@ mod tests {
         assert!(g.contains("public <utt> = [ ph_pau ] <w0> [ ph_pau ] <w1> [ ph_pau ];"));
         let g = Aligner::grammar(&words, 0);
         assert!(g.contains("public <utt> = [ ph_pau ] [ <w0> [ ph_pau ] [ <w1> [ ph_pau ] ] ];"));
-        assert!(g.contains("<w0> = ( ph_ah ) | ( ph_ey );"));
+        assert!(g.contains("<w0> = ( ( ph_ah | ph_ih ) ) | ( ph_ey );"));
         assert!(g.contains("<w1> = ( ph_hh ph_ay ph_d );"));
+    }
+
+    #[test]
+    fn patterns_allow_reduction_flaps_and_dropped_stops() {
+        // "water": the t may be a flap; "last": the final t may go; "the": ah may be ih.
+        let water = pattern(&pron("w ao t er"));
+        assert_eq!(water[2].or, Some(Phone::D));
+        let last = pattern(&pron("l ae s t"));
+        assert!(last[3].optional);
+        assert_eq!(ends(&last, &pron("l ae s"), 0), vec![3]);
+        assert_eq!(ends(&last, &pron("l ae s t"), 0), vec![4, 3]);
+        assert_eq!(ends(&pattern(&pron("dh ah")), &pron("dh ih"), 0), vec![2]);
+        // Not flapped after a consonant; not dropped after a vowel.
+        assert_eq!(pattern(&pron("s t aa p"))[1].or, None);
+        assert!(!pattern(&pron("b ao t"))[2].optional);
     }
 
     #[test]

@@ -184,8 +184,11 @@ impl PocketSphinx {
                 );
             }
             let piece = match aligned {
-                Some(a) => {
+                Some(mut a) => {
                     next += a.words.len();
+                    if let Some(reach) = snap_reach() {
+                        vad::snap_pauses(&mut a.phones, chunk, offset, reach);
+                    }
                     a
                 }
                 None => {
@@ -250,7 +253,8 @@ impl PocketSphinx {
             if words.is_empty() {
                 return Ok(silence(offset, chunk.len()));
             }
-            if let Some(a) = self.aligner.align(chunk, &words, offset)? {
+            if let Some(mut a) = self.aligner.align(chunk, &words, offset)? {
+                vad::snap_pauses(&mut a.phones, chunk, offset, SNAP_REACH);
                 return Ok(a);
             }
         }
@@ -266,6 +270,14 @@ impl PocketSphinx {
             words: Vec::new(),
         })
     }
+}
+
+/// How far a boundary between a pause and speech may move to meet the audio's level (60 ms,
+/// measured best on the dev set: none 79.1% keyframe accuracy, 40 ms 79.7%, 60 ms 80.0%).
+const SNAP_REACH: f64 = 0.060;
+
+fn snap_reach() -> Option<f64> {
+    Some(SNAP_REACH)
 }
 
 /// Peak below -60 dBFS.

@@ -86,6 +86,50 @@ pub fn split(samples: &[i16], max: usize) -> Vec<Range<usize>> {
     out
 }
 
+/// Moves each boundary between a pause and speech to where the audio's level crosses the
+/// speech threshold, if that is within `reach` seconds: the mouth should open when the sound
+/// starts and close when it stops. `cuts` are contiguous and start at `offset` seconds in
+/// `samples`' time line.
+pub fn snap_pauses(cuts: &mut [xsheet_core::PhoneCut], samples: &[i16], offset: f64, reach: f64) {
+    use xsheet_core::Phone;
+    let e = energies(samples);
+    if e.len() < 3 {
+        return;
+    }
+    let th = threshold(&e);
+    let loud = |f: usize| e.get(f).is_some_and(|&v| v >= th);
+    let frames = |t: f64| ((t - offset) * 100.0).round().max(0.0) as usize;
+    let reach_f = (reach * 100.0).round() as usize;
+    for i in 1..cuts.len() {
+        let (a, b) = (cuts[i - 1], cuts[i]);
+        let onset = a.phone == Phone::Pau && b.phone != Phone::Pau;
+        let offset_edge = a.phone != Phone::Pau && b.phone == Phone::Pau;
+        if !onset && !offset_edge {
+            continue;
+        }
+        let at = frames(b.start);
+        let lo = at.saturating_sub(reach_f).max(frames(a.start) + 1);
+        let hi = (at + reach_f)
+            .min(frames(b.end).saturating_sub(1))
+            .min(e.len());
+        if lo >= hi {
+            continue;
+        }
+        let found = if onset {
+            (lo..hi).find(|&f| loud(f))
+        } else {
+            (lo..hi).rev().find(|&f| loud(f)).map(|f| f + 1)
+        };
+        if let Some(f) = found {
+            let t = offset + f as f64 / 100.0;
+            if t > a.start + 0.01 && t < b.end - 0.01 {
+                cuts[i - 1].end = t;
+                cuts[i].start = t;
+            }
+        }
+    }
+}
+
 /// The share of 10 ms frames that are speech in a range (for giving words to utterances in
 /// proportion to how much is said in each).
 pub fn speech_frames(samples: &[i16]) -> usize {
