@@ -14,7 +14,9 @@ use xsheet::rules::{self, Config, Rounding, Rules};
 use xsheet::{Alphabet, Cuts};
 
 mod audio;
+mod visual;
 use audio::{EvalArgs, ProgressMode, SourceArgs};
+use visual::{AvatarCommand, RenderArgs, RenderCommand};
 
 const AFTER_HELP: &str = "\
 Cut formats read (detected from the extension, else from the content; or give --cut-format):
@@ -57,6 +59,11 @@ enum Command {
     Sync(SyncArgs),
     /// Score alignment and recognition against hand-labelled speech.
     Eval(EvalArgs),
+    /// Draw frames (from the JSON export) with an avatar: PNGs, a sprite sheet, GIF, APNG or video.
+    Render(RenderCommand),
+    /// Build or check avatar packages.
+    #[command(subcommand)]
+    Avatar(AvatarCommand),
 }
 
 /// How cut files are read.
@@ -186,6 +193,8 @@ struct SyncArgs {
     source: SourceArgs,
     #[command(flatten)]
     output: OutputArgs,
+    #[command(flatten)]
+    render: RenderArgs,
     /// Progress on long files: auto (a bar on a terminal), bar, json (lines on stderr), none.
     #[arg(long, value_enum, default_value = "auto")]
     progress: ProgressMode,
@@ -198,6 +207,8 @@ fn main() -> ExitCode {
         Command::Cuts(args) => cuts(args),
         Command::Sync(args) => sync(args),
         Command::Eval(args) => audio::eval(args),
+        Command::Render(args) => visual::render_command(args),
+        Command::Avatar(cmd) => visual::avatar_command(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -258,9 +269,39 @@ fn sync(args: SyncArgs) -> Result<()> {
     // Check the output settings before the slow part.
     args.output.config()?;
     export::exporter_for(&args.output.format)?;
+    let avatar = match &args.render.render {
+        Some(_) => Some(visual::load_avatar(&args.render.avatar)?),
+        None => None,
+    };
     let cuts = audio::cuts_from_audio(&args.audio, &args.source, args.progress)?;
     let sound = args.audio.display().to_string();
+    if let (Some(out), Some(avatar)) = (&args.render.render, &avatar) {
+        let mut config = args.output.config()?;
+        config.keymap = avatar.keymap().clone();
+        let animation = rules::animate(&cuts, &config)?;
+        visual::render_to(
+            &animation,
+            &args.render,
+            out,
+            Some(&args.audio)
+                .filter(|_| is_video(out))
+                .map(|p| p.as_path()),
+        )?;
+        // The frames file too, when -o names one.
+        if args.output.output.as_os_str() == "-" {
+            return Ok(());
+        }
+    }
     render_output(&cuts, &args.output, Some(sound))
+}
+
+fn is_video(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+        matches!(
+            e.to_ascii_lowercase().as_str(),
+            "mp4" | "mkv" | "mov" | "webm"
+        )
+    })
 }
 
 impl OutputArgs {

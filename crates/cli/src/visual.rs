@@ -1,0 +1,175 @@
+//! `xsheet render`, `xsheet sync --render` and `xsheet avatar build`: frames made visible.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+
+use xsheet::Animation;
+use xsheet_avatar::Avatar;
+use xsheet_render::{render, RenderOptions, RenderTarget};
+
+/// Which avatar draws the frames, and where the render goes.
+#[derive(Args, Clone)]
+pub struct RenderArgs {
+    /// Render to OUT: a folder (PNG frames), .png (sprite sheet), .gif, .apng, or a video
+    /// (.mp4, .mkv, .mov, .webm; through ffmpeg, with the audio muxed in).
+    #[arg(long, value_name = "OUT")]
+    pub render: Option<PathBuf>,
+    /// The avatar: a name under models/avatars/ (default, horsie) or a package folder.
+    #[arg(long, value_name = "NAME", default_value = "default")]
+    pub avatar: String,
+    /// No idle glances and shrugs.
+    #[arg(long)]
+    pub no_idle: bool,
+}
+
+/// Finds an avatar by name or path. `default` falls back to drawing the default avatar in
+/// memory when its package is not on disk.
+pub fn load_avatar(name: &str) -> Result<Avatar> {
+    let as_path = PathBuf::from(name);
+    let candidates = [
+        as_path.clone(),
+        PathBuf::from("models/avatars").join(name),
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../models/avatars")
+            .join(name),
+    ];
+    for dir in &candidates {
+        if dir.join("avatar.toml").exists() {
+            return Avatar::load(dir)
+                .with_context(|| format!("cannot load the avatar {}", dir.display()));
+        }
+    }
+    if name == "default" {
+        return Ok(xsheet_avatar::draw::face::avatar(256)?);
+    }
+    anyhow::bail!(
+        "no avatar '{name}': not a package folder, and not in models/avatars/ (known: default, horsie)"
+    )
+}
+
+/// Renders an animation, with a progress bar on a terminal for long renders.
+pub fn render_to(
+    animation: &Animation,
+    args: &RenderArgs,
+    out: &Path,
+    audio: Option<&Path>,
+) -> Result<()> {
+    let avatar = load_avatar(&args.avatar)?;
+    let target = RenderTarget::from_path(out, audio)?;
+    let mut options = RenderOptions::default();
+    options.draw.idle = !args.no_idle;
+    let total = animation.frames.len();
+    let bar = (std::io::stderr().is_terminal() && total > 300).then(|| {
+        let bar = indicatif::ProgressBar::new(total as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "rendering [{bar:40}] {pos}/{len} frames, {eta} left",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    render(animation, &avatar, &target, &options, &mut |done, _| {
+        if let Some(bar) = &bar {
+            bar.set_position(done as u64);
+        }
+    })?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    Ok(())
+}
+
+/// `xsheet render`.
+#[derive(Args)]
+pub struct RenderCommand {
+    /// Frames from `xsheet animate --format json` or `xsheet sync --format json`.
+    #[arg(long, value_name = "FILE.json")]
+    pub frames: PathBuf,
+    /// The speech, to mux into a video.
+    #[arg(long, value_name = "AUDIO")]
+    pub audio: Option<PathBuf>,
+    #[command(flatten)]
+    pub render: RenderArgs,
+}
+
+/// Runs `xsheet render`.
+pub fn render_command(args: RenderCommand) -> Result<()> {
+    let out = args
+        .render
+        .render
+        .clone()
+        .context("give --render OUT: a folder, .png, .gif, .apng or a video file")?;
+    let animation = xsheet_render::frames_from_json(&args.frames)?;
+    render_to(&animation, &args.render, &out, args.audio.as_deref())
+}
+
+/// `xsheet avatar ...`.
+#[derive(Subcommand)]
+pub enum AvatarCommand {
+    /// Build an avatar package from 8 drawings or photos (1.png ... 8.png, optionally eyes/):
+    /// the 28 strips of in-betweens by optical-flow morphing.
+    Build {
+        /// The folder of keyframes.
+        #[arg(long, value_name = "DIR")]
+        keyframes: PathBuf,
+        /// The package folder to write (models/avatars/NAME).
+        #[arg(short, long, value_name = "DIR")]
+        output: PathBuf,
+        /// The avatar's name (default: the output folder's name).
+        #[arg(long)]
+        name: Option<String>,
+    },
+    /// Check an avatar package and report its size.
+    Check {
+        /// The package folder or name.
+        avatar: String,
+    },
+}
+
+/// Runs `xsheet avatar ...`.
+pub fn avatar_command(cmd: AvatarCommand) -> Result<()> {
+    match cmd {
+        AvatarCommand::Build {
+            keyframes,
+            output,
+            name,
+        } => {
+            let name = name.unwrap_or_else(|| {
+                output.file_name().map_or_else(
+                    || "avatar".to_string(),
+                    |n| n.to_string_lossy().into_owned(),
+                )
+            });
+            let report = xsheet_avatar::build_avatar_with(
+                &keyframes,
+                &output,
+                &name,
+                &xsheet_avatar::BuildOptions::default(),
+                &mut |done, total| eprint!("\rmorphing strips: {done}/{total}"),
+            )?;
+            eprintln!();
+            println!(
+                "built {} ({} keyframes{}); {} bytes on disk, {} bytes loaded",
+                output.display(),
+                report.keyframes.len(),
+                if report.derived_eyes {
+                    ", eyes derived"
+                } else {
+                    ""
+                },
+                xsheet_avatar::package_bytes(&output)?,
+                report.byte_size
+            );
+            Ok(())
+        }
+        AvatarCommand::Check { avatar } => {
+            let loaded = load_avatar(&avatar)?;
+            println!("{avatar}: ok, {} bytes loaded", loaded.byte_size());
+            Ok(())
+        }
+    }
+}
