@@ -241,3 +241,109 @@ fn help_lists_formats_and_rules() {
         assert!(out.contains(word), "--help mentions {word}");
     }
 }
+
+#[test]
+fn cuts_and_sync_from_audio() {
+    let wav = fixture("love.wav");
+    let out = stdout(&xsheet(&[
+        "cuts",
+        &wav,
+        "--transcript",
+        "I love you",
+        "--format",
+        "tsv",
+    ]));
+    let (phones, words) = out.split_once("\n\n").expect("phones, then words");
+    assert!(phones.starts_with("start\tend\tphone"));
+    let words: Vec<&str> = words
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split('\t').nth(2))
+        .collect();
+    assert_eq!(words, ["I", "love", "you"]);
+    let out = xsheet(&[
+        "sync",
+        &wav,
+        "--transcript",
+        "I <love> you.",
+        "--format",
+        "json",
+        "--progress",
+        "json",
+    ]);
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("json");
+    assert!(json["frames"].as_array().is_some_and(|f| f.len() > 20));
+    assert!(json["frames"]
+        .as_array()
+        .is_some_and(|f| f.iter().any(|x| x["emotion"] == "love")));
+    let progress = String::from_utf8_lossy(&out.stderr);
+    let line = progress.lines().next().unwrap_or_default();
+    let p: serde_json::Value = serde_json::from_str(line).expect("progress is JSON lines");
+    assert_eq!(p["stage"], "cuts");
+}
+
+#[test]
+fn audio_errors_are_clear() {
+    let not_wav = fixture("love.tsv");
+    let out = xsheet(&["sync", &not_wav]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("love.tsv") && err.contains("not a WAV"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn eval_scores_a_corpus() {
+    // A corpus made of the Festival fixtures: their .phn hold Festival's exact timings.
+    let dir = std::env::temp_dir().join(format!("xsheet-eval-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    for (name, text) in [("love", "I love you"), ("apple", "Hide the apple")] {
+        for ext in ["wav", "phn", "wrd"] {
+            std::fs::copy(
+                fixture(&format!("{name}.{ext}")),
+                dir.join(format!("spk_{name}.{ext}")),
+            )
+            .expect("copy");
+        }
+        std::fs::write(dir.join(format!("spk_{name}.txt")), text).expect("txt");
+    }
+    let dir_s = dir.display().to_string();
+    let out = stdout(&xsheet(&["eval", "--corpus", &dir_s, "--mode", "align"]));
+    let overall = out
+        .lines()
+        .find(|l| l.starts_with("overall"))
+        .expect("an overall row");
+    assert!(overall.split_whitespace().nth(1) == Some("2"), "{overall}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn render_a_sprite_sheet() {
+    let dir = std::env::temp_dir().join(format!("xsheet-render-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let json = dir.join("love.json");
+    let json_s = json.display().to_string();
+    let segs = fixture("love.segs");
+    assert!(
+        xsheet(&["animate", "--cuts", &segs, "--format", "json", "-o", &json_s])
+            .status
+            .success()
+    );
+    let sheet = dir.join("love.png").display().to_string();
+    let out = xsheet(&["render", "--frames", &json_s, "--render", &sheet]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let png = std::fs::read(&sheet).expect("sheet written");
+    assert_eq!(&png[1..4], b"PNG");
+    let out = xsheet(&[
+        "render", "--frames", &json_s, "--avatar", "nobody", "--render", &sheet,
+    ]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no avatar 'nobody'"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
