@@ -257,6 +257,12 @@ impl PocketSphinx {
                 vad::snap_pauses(&mut a.phones, chunk, offset, SNAP_REACH);
                 return Ok(a);
             }
+            if std::env::var_os("XSHEET_DEBUG").is_some() {
+                eprintln!(
+                    "xsheet: the {} words heard at {offset:.2} s did not align; allphone instead",
+                    words.len()
+                );
+            }
         }
         if self.phones.is_none() {
             self.phones = Some(PhoneRecognizer::new(&self.model)?);
