@@ -134,20 +134,7 @@ pub fn reader_for(
     text: &str,
 ) -> Result<&'static dyn CutReader, Error> {
     if let Some(name) = format {
-        return READERS
-            .iter()
-            .copied()
-            .find(|r| r.name().eq_ignore_ascii_case(name))
-            .ok_or_else(|| {
-                Error::Config(format!(
-                    "unknown cut format '{name}' (known: {})",
-                    READERS
-                        .iter()
-                        .map(|r| r.name())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ))
-            });
+        return by_name(READERS, name, |r| r.name());
     }
     let ext = path
         .and_then(|p| p.extension())
@@ -178,18 +165,23 @@ pub fn reader_for(
 
 /// The writer with this name.
 pub fn writer_for(name: &str) -> Result<&'static dyn CutWriter, Error> {
-    WRITERS
-        .iter()
+    by_name(WRITERS, name, |w| w.name())
+}
+
+/// The entry of a registry with this name (any case), or an error listing the names known.
+fn by_name<T: ?Sized>(
+    list: &[&'static T],
+    name: &str,
+    name_of: impl Fn(&T) -> &'static str,
+) -> Result<&'static T, Error> {
+    list.iter()
         .copied()
-        .find(|w| w.name().eq_ignore_ascii_case(name))
+        .find(|x| name_of(x).eq_ignore_ascii_case(name))
         .ok_or_else(|| {
+            let known: Vec<&str> = list.iter().map(|x| name_of(x)).collect();
             Error::Config(format!(
                 "unknown cut format '{name}' (known: {})",
-                WRITERS
-                    .iter()
-                    .map(|w| w.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                known.join(", ")
             ))
         })
 }
@@ -200,10 +192,16 @@ pub fn read_file(
     format: Option<&str>,
     options: &ReadOptions,
 ) -> Result<ReadResult, Error> {
+    let (reader, text) = open_text(path, format)?;
+    read_str(reader, &text, options).map_err(|e| e.in_file(path))
+}
+
+/// A file's text and the reader for it. Errors name the file.
+fn open_text(path: &Path, format: Option<&str>) -> Result<(&'static dyn CutReader, String), Error> {
     let bytes = std::fs::read(path).map_err(|e| Error::from(e).in_file(path))?;
     let text = decode_text(&bytes).map_err(|e| e.in_file(path))?;
     let reader = reader_for(format, Some(path), &text).map_err(|e| e.in_file(path))?;
-    read_str(reader, &text, options).map_err(|e| e.in_file(path))
+    Ok((reader, text))
 }
 
 /// Reads cuts from text with one reader.
@@ -220,9 +218,7 @@ pub fn read_str(
 /// one kind of span (a TIMIT `.wrd`, a Festival word file, the thesis's end-time list), its spans
 /// taken as words. Silence labels are dropped. Errors name the file and line.
 pub fn read_words_file(path: &Path, format: Option<&str>) -> Result<Vec<WordCut>, Error> {
-    let bytes = std::fs::read(path).map_err(|e| Error::from(e).in_file(path))?;
-    let text = decode_text(&bytes).map_err(|e| e.in_file(path))?;
-    let reader = reader_for(format, Some(path), &text).map_err(|e| e.in_file(path))?;
+    let (reader, text) = open_text(path, format)?;
     let raw = reader
         .read(&text, &ReadOptions::default())
         .map_err(|e| e.in_file(path))?;

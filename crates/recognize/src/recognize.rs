@@ -22,12 +22,7 @@ fn is_filler(word: &str) -> bool {
     word.starts_with('<') || word.starts_with('[') || word.starts_with('+') || word == "(NULL)"
 }
 
-fn strip_alternate(word: &str) -> &str {
-    match word.rfind('(') {
-        Some(i) if word.ends_with(')') && i > 0 => &word[..i],
-        _ => word,
-    }
-}
+use xsheet_cuts::sphinx::strip_alternate;
 
 fn times(seg: &Segment) -> (f64, f64) {
     (
