@@ -8,9 +8,11 @@
 pub mod blend;
 pub mod config;
 pub mod engine;
+pub mod stream;
 
 pub use config::{Config, Rounding, Rule, Rules};
 pub use engine::{Engine, Event};
+pub use stream::{DelayedStream, Fallback, Provenance};
 
 use xsheet_core::{Animation, Cuts, Error};
 

@@ -1,0 +1,513 @@
+//! Live capture for xsheet: a microphone through [cpal], or a WAV file played at real-time pace,
+//! as 16 kHz mono chunks with capture timestamps.
+//!
+//! ```text
+//! device / paced file ──callback──▶ CaptureSink ──ArrayQueue──▶ consumer thread ──channel──▶ LiveInput::recv_timeout
+//!   (real-time thread)   (f32, fixed chunks,       (lock-free,     (Resampler16k,            (Chunk16k)
+//!                         no alloc, no locks)       bounded)         gap = silence)
+//! ```
+//!
+//! **Real-time safety.** The audio callback only calls [`CaptureSink::push`]: it converts the
+//! device's samples to f32 into chunk buffers allocated up front, which go round between two
+//! lock-free `crossbeam_queue::ArrayQueue`s (free and filled). No allocation, no lock, no
+//! blocking, no printing. When no free buffer is left (the consumer is behind and the queue is
+//! full) the chunk is dropped and counted ([`LiveInput::overruns`]); the consumer replaces it by
+//! silence so timestamps stay on the device clock. Device errors are moved into a one-slot
+//! lock-free mailbox and a flag; the consumer turns them into an [`Error`] from
+//! [`LiveInput::recv_timeout`], and the capture stops.
+//!
+//! **Delay.** [`LiveInput::output_delay`] is what the capture path adds, in 16 kHz samples:
+//! one capture chunk (the resampler's input chunk, about 10 ms) plus the resampler's filter
+//! delay (rubato's `output_delay()`). At 16 kHz it is 160 samples (10 ms), at 48 kHz
+//! 160 + 80 = 240 (15 ms). The consumer polls the queue every millisecond, on top.
+
+use std::path::Path;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use cpal::traits::{DeviceTrait, HostTrait, StreamTrait};
+use crossbeam_channel::{Receiver, RecvTimeoutError};
+use xsheet_capture::{Resampler16k, MAX_RATE, MIN_RATE, TARGET_RATE};
+use xsheet_core::{Error, Result};
+
+mod consumer;
+mod file;
+mod sink;
+
+pub use cpal::SampleFormat;
+pub use sink::{Block, CaptureSink, SinkReader};
+
+use consumer::Msg;
+use sink::Shared;
+
+/// Chunks the consumer may hold for the caller before it stops taking from the queue.
+const CHANNEL_DEPTH: usize = 64;
+
+/// A run of 16 kHz mono samples from a live input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chunk16k {
+    /// The samples, in [-1, 1].
+    pub samples: Vec<f32>,
+    /// The index, at 16 kHz since the stream started, of `samples[0]` (compensated for the
+    /// resampler's delay: sample `k` is the sound at `k / 16000` s of the stream).
+    pub start_sample: u64,
+    /// When the device delivered the block that completed this chunk.
+    pub captured_at: Instant,
+}
+
+/// What [`LiveInput::recv_timeout`] got.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Recv {
+    /// A chunk.
+    Chunk(Chunk16k),
+    /// Nothing within the timeout.
+    Timeout,
+    /// The input has ended (a file played to its end, or the input was stopped).
+    Ended,
+}
+
+/// How to open a live device. `None` fields take the device's default.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LiveConfig {
+    /// The device: its ALSA PCM name (as `xsheet devices` lists it, e.g. `hw:CARD=0,DEV=0`) or
+    /// its description; `None` for the default input.
+    pub device: Option<String>,
+    /// The sample rate to ask for.
+    pub sample_rate: Option<u32>,
+    /// The channel count to ask for.
+    pub channels: Option<u16>,
+    /// The sample format to ask for.
+    pub sample_format: Option<SampleFormat>,
+    /// How many chunks (about 10 ms each) the queue between the callback and the consumer holds.
+    pub queue_chunks: usize,
+}
+
+impl Default for LiveConfig {
+    fn default() -> Self {
+        LiveConfig {
+            device: None,
+            sample_rate: None,
+            channels: None,
+            sample_format: None,
+            queue_chunks: 50,
+        }
+    }
+}
+
+/// What a live input is reading.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InputInfo {
+    /// The device's name, or the file's path.
+    pub name: String,
+    /// The device rate.
+    pub rate: u32,
+    /// Interleaved channels.
+    pub channels: u16,
+    /// The device's sample format (`i16`, `f32`...).
+    pub format: String,
+    /// Frames per capture chunk.
+    pub chunk_frames: usize,
+}
+
+/// An input device and what it supports.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DeviceInfo {
+    /// The name to open it by (for ALSA, the PCM name).
+    pub name: String,
+    /// Its description.
+    pub description: String,
+    /// Whether it is the host's default input.
+    pub is_default: bool,
+    /// The configurations it supports.
+    pub configs: Vec<ConfigRange>,
+    /// Why its configurations could not be read, if they could not.
+    pub configs_error: Option<String>,
+}
+
+/// A range of supported input configurations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ConfigRange {
+    /// Channels.
+    pub channels: u16,
+    /// Lowest rate.
+    pub min_rate: u32,
+    /// Highest rate.
+    pub max_rate: u32,
+    /// Sample format.
+    pub format: SampleFormat,
+}
+
+impl std::fmt::Display for DeviceInfo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.name)?;
+        if self.is_default {
+            write!(f, " (default)")?;
+        }
+        if !self.description.is_empty() && self.description != self.name {
+            write!(f, ": {}", self.description)?;
+        }
+        if let Some(e) = &self.configs_error {
+            write!(f, "\n    (configurations unavailable: {e})")?;
+        }
+        for c in &self.configs {
+            write!(
+                f,
+                "\n    {} ch, {}..{} Hz, {}",
+                c.channels, c.min_rate, c.max_rate, c.format
+            )?;
+        }
+        Ok(())
+    }
+}
+
+fn cpal_error(what: &str, e: impl std::fmt::Display) -> Error {
+    Error::Config(format!("{what}: {e}"))
+}
+
+/// The input devices of the default host, with their supported rates and sample formats.
+pub fn list_devices() -> Result<Vec<DeviceInfo>> {
+    let host = cpal::default_host();
+    let default_id = host.default_input_device().and_then(|d| d.id().ok());
+    let devices = host
+        .input_devices()
+        .map_err(|e| cpal_error("listing audio input devices", e))?;
+    let mut out = Vec::new();
+    for d in devices {
+        let id = d.id().ok();
+        let name = id
+            .as_ref()
+            .map_or_else(|| d.to_string(), |i| i.id().to_owned());
+        let description = d
+            .description()
+            .map(|desc| desc.name().to_owned())
+            .unwrap_or_default();
+        let (configs, configs_error) = match d.supported_input_configs() {
+            Ok(it) => (
+                it.map(|c| ConfigRange {
+                    channels: c.channels(),
+                    min_rate: c.min_sample_rate(),
+                    max_rate: c.max_sample_rate(),
+                    format: c.sample_format(),
+                })
+                .collect(),
+                None,
+            ),
+            Err(e) => (Vec::new(), Some(e.to_string())),
+        };
+        out.push(DeviceInfo {
+            is_default: id.is_some() && id == default_id,
+            name,
+            description,
+            configs,
+            configs_error,
+        });
+    }
+    Ok(out)
+}
+
+fn find_device(host: &cpal::Host, name: Option<&str>) -> Result<cpal::Device> {
+    let Some(name) = name else {
+        return host
+            .default_input_device()
+            .ok_or_else(|| Error::Config("no default audio input device".into()));
+    };
+    let devices = host
+        .input_devices()
+        .map_err(|e| cpal_error("listing audio input devices", e))?;
+    let mut by_description = None;
+    for d in devices {
+        if d.id().is_ok_and(|i| i.id() == name) {
+            return Ok(d);
+        }
+        if by_description.is_none() && d.description().is_ok_and(|desc| desc.name() == name) {
+            by_description = Some(d);
+        }
+    }
+    by_description.ok_or_else(|| {
+        Error::Config(format!(
+            "no audio input device named '{name}' (`xsheet devices` lists them)"
+        ))
+    })
+}
+
+/// The capture chunk for `rate` Hz (about 10 ms, the resampler's input chunk) and its resampler.
+fn plan(rate: u32, channels: u16) -> Result<(usize, Resampler16k)> {
+    if !(MIN_RATE..=MAX_RATE).contains(&rate) {
+        return Err(Error::Config(format!(
+            "audio input at {rate} Hz: xsheet takes {MIN_RATE} to {MAX_RATE} Hz"
+        )));
+    }
+    let ten_ms = (rate as usize).div_ceil(100);
+    let r = Resampler16k::with_chunk(rate, usize::from(channels), ten_ms)?;
+    let chunk_frames = if r.is_passthrough() {
+        ten_ms
+    } else {
+        r.chunk_in()
+    };
+    Ok((chunk_frames, r))
+}
+
+/// A live 16 kHz mono input: a device or a paced file.
+pub struct LiveInput {
+    rx: Receiver<Msg>,
+    shared: Arc<Shared>,
+    stream: Option<cpal::Stream>,
+    threads: Vec<JoinHandle<()>>,
+    info: InputInfo,
+    delay: usize,
+    ended: bool,
+}
+
+impl std::fmt::Debug for LiveInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LiveInput")
+            .field("info", &self.info)
+            .field("output_delay", &self.delay)
+            .field("overruns", &self.overruns())
+            .finish()
+    }
+}
+
+impl LiveInput {
+    /// Opens an input device by name (see [`LiveConfig::device`]), or the default one, at its
+    /// default configuration.
+    pub fn open(device: Option<&str>) -> Result<LiveInput> {
+        Self::open_with(&LiveConfig {
+            device: device.map(str::to_owned),
+            ..LiveConfig::default()
+        })
+    }
+
+    /// Opens an input device as `config` says.
+    pub fn open_with(config: &LiveConfig) -> Result<LiveInput> {
+        let host = cpal::default_host();
+        let device = find_device(&host, config.device.as_deref())?;
+        let name = device
+            .id()
+            .map(|i| i.id().to_owned())
+            .unwrap_or_else(|_| device.to_string());
+        let (mut stream_config, mut format) = match device.default_input_config() {
+            Ok(c) => (c.config(), c.sample_format()),
+            Err(e) => {
+                if config.sample_rate.is_none()
+                    || config.channels.is_none()
+                    || config.sample_format.is_none()
+                {
+                    return Err(cpal_error(
+                        &format!("audio device '{name}': no default input configuration"),
+                        e,
+                    ));
+                }
+                (
+                    cpal::StreamConfig {
+                        channels: 1,
+                        sample_rate: TARGET_RATE,
+                        buffer_size: cpal::BufferSize::Default,
+                    },
+                    SampleFormat::F32,
+                )
+            }
+        };
+        if let Some(r) = config.sample_rate {
+            stream_config.sample_rate = r;
+        }
+        if let Some(c) = config.channels {
+            stream_config.channels = c;
+        }
+        if let Some(f) = config.sample_format {
+            format = f;
+        }
+        let rate = stream_config.sample_rate;
+        let channels = stream_config.channels;
+        let (chunk_frames, resampler) = plan(rate, channels)?;
+        let shared = Arc::new(Shared::new());
+        let (sink, reader) = CaptureSink::with_shared(
+            chunk_frames * usize::from(channels),
+            config.queue_chunks,
+            Arc::clone(&shared),
+        );
+        let stream = build_stream(&device, &stream_config, format, sink, &shared)
+            .map_err(|e| cpal_error(&format!("opening audio device '{name}'"), e))?;
+        let info = InputInfo {
+            name: name.clone(),
+            rate,
+            channels,
+            format: format.to_string(),
+            chunk_frames,
+        };
+        let mut input = Self::start(reader, resampler, info, shared)?;
+        stream
+            .play()
+            .map_err(|e| cpal_error(&format!("starting audio device '{name}'"), e))?;
+        input.stream = Some(stream);
+        Ok(input)
+    }
+
+    /// Plays a WAV file at real-time pace through the same callback a device uses, in blocks
+    /// of 10 ms.
+    pub fn from_file_paced(path: impl AsRef<Path>) -> Result<LiveInput> {
+        Self::from_file_paced_with(path, None, 50)
+    }
+
+    /// [`from_file_paced`](Self::from_file_paced) with blocks of `block_frames` (default 10 ms)
+    /// and a queue of `queue_chunks`.
+    pub fn from_file_paced_with(
+        path: impl AsRef<Path>,
+        block_frames: Option<usize>,
+        queue_chunks: usize,
+    ) -> Result<LiveInput> {
+        let path = path.as_ref();
+        let f = file::open(path)?;
+        let (chunk_frames, resampler) = plan(f.rate, f.channels)?;
+        let shared = Arc::new(Shared::new());
+        let (sink, reader) = CaptureSink::with_shared(
+            chunk_frames * usize::from(f.channels),
+            queue_chunks,
+            Arc::clone(&shared),
+        );
+        let info = InputInfo {
+            name: path.display().to_string(),
+            rate: f.rate,
+            channels: f.channels,
+            format: f.format.clone(),
+            chunk_frames,
+        };
+        let block = block_frames.unwrap_or((f.rate as usize).div_ceil(100));
+        let mut input = Self::start(reader, resampler, info, Arc::clone(&shared))?;
+        let feeder = std::thread::Builder::new()
+            .name("xsheet-paced-file".into())
+            .spawn(move || file::play(f, sink, block, shared))
+            .map_err(|e| Error::Io {
+                at: xsheet_core::Location::default(),
+                source: e,
+            })?;
+        input.threads.push(feeder);
+        Ok(input)
+    }
+
+    fn start(
+        reader: SinkReader,
+        resampler: Resampler16k,
+        info: InputInfo,
+        shared: Arc<Shared>,
+    ) -> Result<LiveInput> {
+        let delay =
+            resampler.output_delay() + resampler.output_len(info.chunk_frames as u64) as usize;
+        let (tx, rx) = crossbeam_channel::bounded(CHANNEL_DEPTH);
+        let consumer = std::thread::Builder::new()
+            .name("xsheet-live-consumer".into())
+            .spawn(move || consumer::run(reader, resampler, tx))
+            .map_err(|e| Error::Io {
+                at: xsheet_core::Location::default(),
+                source: e,
+            })?;
+        Ok(LiveInput {
+            rx,
+            shared,
+            stream: None,
+            threads: vec![consumer],
+            info,
+            delay,
+            ended: false,
+        })
+    }
+
+    /// The next chunk, waiting at most `timeout`. A device or file error comes back once as
+    /// `Err` (the capture has stopped); after that, and after the end, [`Recv::Ended`].
+    pub fn recv_timeout(&mut self, timeout: Duration) -> Result<Recv> {
+        if self.ended {
+            return Ok(Recv::Ended);
+        }
+        match self.rx.recv_timeout(timeout) {
+            Ok(Msg::Chunk(c)) => Ok(Recv::Chunk(c)),
+            Ok(Msg::Ended) | Err(RecvTimeoutError::Disconnected) => {
+                self.ended = true;
+                Ok(Recv::Ended)
+            }
+            Ok(Msg::Failed(e)) => {
+                self.ended = true;
+                self.stop();
+                Err(e)
+            }
+            Err(RecvTimeoutError::Timeout) => Ok(Recv::Timeout),
+        }
+    }
+
+    /// Chunks dropped because the queue was full (the consumer fell behind). Each is replaced
+    /// by silence in the output.
+    pub fn overruns(&self) -> u64 {
+        self.shared.overruns.load(Ordering::Relaxed)
+    }
+
+    /// Overruns the device itself reported (ALSA xruns).
+    pub fn device_xruns(&self) -> u64 {
+        self.shared.xruns.load(Ordering::Relaxed)
+    }
+
+    /// The delay the capture path adds, in 16 kHz samples: one capture chunk plus the
+    /// resampler's filter delay.
+    pub fn output_delay(&self) -> usize {
+        self.delay
+    }
+
+    /// What is being read.
+    pub fn info(&self) -> &InputInfo {
+        &self.info
+    }
+
+    /// Stops the device (or file) and the consumer thread. Idempotent; also done on drop.
+    pub fn stop(&mut self) {
+        self.shared.stop.store(true, Ordering::Release);
+        if let Some(stream) = self.stream.take() {
+            let _ = stream.pause();
+            drop(stream);
+        }
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+        self.ended = true;
+    }
+}
+
+impl Drop for LiveInput {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+fn build_stream(
+    device: &cpal::Device,
+    config: &cpal::StreamConfig,
+    format: SampleFormat,
+    mut sink: CaptureSink,
+    shared: &Arc<Shared>,
+) -> std::result::Result<cpal::Stream, String> {
+    macro_rules! build {
+        ($t:ty) => {{
+            let errors = Arc::clone(shared);
+            device
+                .build_input_stream::<$t, _, _>(
+                    config.clone(),
+                    move |data: &[$t], _: &cpal::InputCallbackInfo| sink.push(data, Instant::now()),
+                    move |e| errors.device_error(e),
+                    None,
+                )
+                .map_err(|e| e.to_string())
+        }};
+    }
+    match format {
+        SampleFormat::I8 => build!(i8),
+        SampleFormat::I16 => build!(i16),
+        SampleFormat::I32 => build!(i32),
+        SampleFormat::I64 => build!(i64),
+        SampleFormat::U8 => build!(u8),
+        SampleFormat::U16 => build!(u16),
+        SampleFormat::U32 => build!(u32),
+        SampleFormat::U64 => build!(u64),
+        SampleFormat::F32 => build!(f32),
+        SampleFormat::F64 => build!(f64),
+        other => Err(format!("sample format {other} is not supported by xsheet")),
+    }
+}
