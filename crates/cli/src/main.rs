@@ -64,6 +64,8 @@ enum Command {
     /// Build or check avatar packages.
     #[command(subcommand)]
     Avatar(AvatarCommand),
+    /// List the audio input devices (ALSA through cpal) with their rates and formats.
+    Devices,
 }
 
 /// How cut files are read.
@@ -209,6 +211,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => audio::eval(args),
         Command::Render(args) => visual::render_command(args),
         Command::Avatar(cmd) => visual::avatar_command(cmd),
+        Command::Devices => devices(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -223,6 +226,17 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn devices() -> Result<()> {
+    let devices = xsheet_live::list_devices()?;
+    if devices.is_empty() {
+        println!("no audio input devices");
+    }
+    for d in devices {
+        println!("{d}");
+    }
+    Ok(())
 }
 
 fn warn(message: impl std::fmt::Display) {

@@ -151,12 +151,30 @@ impl std::fmt::Display for DeviceInfo {
         if let Some(e) = &self.configs_error {
             write!(f, "\n    (configurations unavailable: {e})")?;
         }
+        // One line per sample format: the channel counts and rates it comes in.
+        let mut formats: Vec<String> = Vec::new();
         for c in &self.configs {
-            write!(
-                f,
-                "\n    {} ch, {}..{} Hz, {}",
-                c.channels, c.min_rate, c.max_rate, c.format
-            )?;
+            let name = c.format.to_string();
+            if !formats.contains(&name) {
+                formats.push(name);
+            }
+        }
+        for name in formats {
+            let of: Vec<&ConfigRange> = self
+                .configs
+                .iter()
+                .filter(|c| c.format.to_string() == name)
+                .collect();
+            let ch_min = of.iter().map(|c| c.channels).min().unwrap_or(0);
+            let ch_max = of.iter().map(|c| c.channels).max().unwrap_or(0);
+            let lo = of.iter().map(|c| c.min_rate).min().unwrap_or(0);
+            let hi = of.iter().map(|c| c.max_rate).max().unwrap_or(0);
+            let channels = if ch_min == ch_max {
+                format!("{ch_min} ch")
+            } else {
+                format!("{ch_min}-{ch_max} ch")
+            };
+            write!(f, "\n    {name}: {channels}, {lo}..{hi} Hz")?;
         }
         Ok(())
     }
