@@ -14,6 +14,7 @@ use xsheet::rules::{self, Config, Rounding, Rules};
 use xsheet::{Alphabet, Cuts};
 
 mod audio;
+mod live;
 mod visual;
 use audio::{EvalArgs, ProgressMode, SourceArgs};
 use visual::{AvatarCommand, RenderArgs, RenderCommand};
@@ -66,6 +67,8 @@ enum Command {
     Avatar(AvatarCommand),
     /// List the audio input devices (ALSA through cpal) with their rates and formats.
     Devices,
+    /// Lip-sync a live voice at a fixed delay: one JSON line per frame on standard output.
+    Live(live::LiveArgs),
 }
 
 /// How cut files are read.
@@ -212,6 +215,7 @@ fn main() -> ExitCode {
         Command::Render(args) => visual::render_command(args),
         Command::Avatar(cmd) => visual::avatar_command(cmd),
         Command::Devices => devices(),
+        Command::Live(args) => live::live(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -12,6 +12,7 @@ pub mod g2p;
 pub mod pocketsphinx;
 pub mod recognize;
 pub mod source;
+pub mod stream;
 pub mod vad;
 
 pub use pocketsphinx::{PocketSphinx, Recognizer};

@@ -91,6 +91,11 @@ impl PocketSphinx {
         })
     }
 
+    /// The model PocketSphinx sources use ([`Model::find`]).
+    pub fn model() -> Result<Model, Error> {
+        Model::find()
+    }
+
     /// Reports progress after each utterance of a long recording.
     pub fn set_progress(&mut self, progress: impl FnMut(f64, f64) + 'static) {
         self.progress = Some(Box::new(progress));
