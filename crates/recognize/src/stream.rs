@@ -1,7 +1,7 @@
 //! Chunked recognition for live audio: PocketSphinx's allphone search fed 10–20 ms chunks,
 //! its partial segmentation read after each, and a commit policy deciding when a phone is final.
 //!
-//! Allphone is the mode that can stream: a word decoder's partial hypothesis rewrites whole words
+//! Context-independent allphone is the mode that can stream: a word decoder's partial hypothesis rewrites whole words
 //! as the language model changes its mind, and alignment needs the words first. A phone is
 //! committed once its end lies [`COMMIT_FRAMES`] behind the newest decoded frame (a first trial
 //! found that allphone segments stop changing a median of 89 ms after their end, p90 135 ms);
@@ -54,11 +54,13 @@ impl StreamingPhones {
     pub fn new(model: &Model) -> Result<StreamingPhones, Error> {
         let hmm = model.hmm.display().to_string();
         let lm = model.phone_lm.display().to_string();
+        // Context-independent phones (`-allphone_ci yes`): measured on fixtures/movie.wav, 0.11 s
+        // of CPU per audio second, against 1.4 s with triphones, which cannot keep up live.
         let decoder = Decoder::new(&[
             ("-hmm", &hmm),
             ("-allphone", &lm),
+            ("-allphone_ci", "yes"),
             ("-remove_silence", "no"),
-            ("-backtrace", "yes"),
             ("-beam", "1e-20"),
             ("-pbeam", "1e-20"),
             ("-lw", "2.0"),
