@@ -64,68 +64,54 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
 
-/// Runs the live pipeline.
-pub fn live(args: LiveArgs) -> Result<()> {
-    let delay = args.delay_ms / 1000.0;
-    let config = Config::at_fps(args.fps);
-    config.validate()?;
-    let fallback = match args.fallback {
-        FallbackArg::Hold => Fallback::Hold,
-        FallbackArg::Rest => Fallback::Rest,
-    };
+/// What one run of the live pipeline did.
+pub struct RunStats {
+    /// Every frame emitted, how it was made, and its capture-to-emit latency in ms.
+    pub frames: Vec<(Frame, Provenance, Option<f64>)>,
+    /// The committed phones, as the recognizer finally gave them.
+    pub cuts: Vec<xsheet::PhoneCut>,
+    /// Seconds of audio.
+    pub audio_seconds: f64,
+    /// Capture chunks lost.
+    pub overruns: u64,
+}
+
+/// Runs the pipeline on one input: capture → streaming recognition → the engine at delay D.
+/// `on_frame` sees each frame as it goes out.
+pub fn run(
+    mut input: LiveInput,
+    config: Config,
+    delay: f64,
+    fallback: Fallback,
+    mut on_frame: impl FnMut(&Frame, Provenance, Option<f64>) -> Result<()>,
+) -> Result<RunStats> {
+    let fps = config.fps;
     let mut stream = DelayedStream::new(config, delay, fallback)?;
     let model = xsheet_recognize::PocketSphinx::model()?;
     let mut recognizer = StreamingPhones::new(&model)?;
-    let mut input = match (&args.input, &args.device) {
-        (Some(path), _) => LiveInput::from_file_paced(path)?,
-        (None, device) => LiveInput::open(device.as_deref())?,
-    };
-    eprintln!(
-        "xsheet live: {} at {} Hz; delay D = {} ms (+ capture {} ms)",
-        input.info().name,
-        input.info().rate,
-        args.delay_ms,
-        input.output_delay() as f64 / 16.0
-    );
     let mut clock = CaptureClock {
         chunks: VecDeque::with_capacity(256),
     };
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
-    let mut latencies: Vec<f64> = Vec::new();
+    let mut stats = RunStats {
+        frames: Vec::new(),
+        cuts: Vec::new(),
+        audio_seconds: 0.0,
+        overruns: 0,
+    };
     let (mut committed, mut tentative) = (Vec::new(), Vec::new());
     let mut heard_end = 0u64;
     let mut last_at = Instant::now();
     let mut emit =
-        |f: Frame, how: Provenance, clock: &CaptureClock, out: &mut dyn Write| -> Result<()> {
-            let fps = args.fps;
+        |f: Frame, how: Provenance, clock: &CaptureClock, stats: &mut RunStats| -> Result<()> {
             let t = f64::from(f.index) / fps;
             let latency = clock
                 .captured(t)
                 .map(|at| at.elapsed().as_secs_f64() * 1000.0);
-            if let Some(l) = latency {
-                latencies.push(l);
-            }
-            let line = serde_json::json!({
-                "frame": f.index,
-                "time": (t * 1e6).round() / 1e6,
-                "from": f.from.get(),
-                "to": f.to.get(),
-                "offset": f.offset,
-                "phone": f.phone.name(),
-                "eyes": f.eyes.name(),
-                "emotion": f.emotion.map(|e| e.name()),
-                "latency_ms": latency.map(|l| (l * 10.0).round() / 10.0),
-                "provenance": match how {
-                    Provenance::Final => "final",
-                    Provenance::Provisional => "provisional",
-                    Provenance::Fallback => "fallback",
-                },
-            });
-            writeln!(out, "{line}")?;
-            out.flush()?;
+            on_frame(&f, how, latency)?;
+            stats.frames.push((f, how, latency));
             Ok(())
         };
+    let mut due = Vec::new();
     loop {
         match input.recv_timeout(Duration::from_millis(5))? {
             Recv::Chunk(chunk) => {
@@ -141,6 +127,7 @@ pub fn live(args: LiveArgs) -> Result<()> {
                 committed.clear();
                 recognizer.feed(&chunk.samples, &mut committed, &mut tentative)?;
                 for c in committed.drain(..) {
+                    stats.cuts.push(c);
                     stream.push_phone(c)?;
                 }
                 stream.set_tentative(&tentative);
@@ -150,53 +137,216 @@ pub fn live(args: LiveArgs) -> Result<()> {
         }
         // The capture clock now: the newest audio's time plus how long ago it was captured.
         let now = heard_end as f64 / 16_000.0 + last_at.elapsed().as_secs_f64();
-        let mut due = Vec::new();
+        due.clear();
         stream.emit_due(now, &mut |f, how| due.push((f, how)));
-        for (f, how) in due {
-            emit(f, how, &clock, &mut out)?;
+        for &(f, how) in &due {
+            emit(f, how, &clock, &mut stats)?;
         }
     }
     committed.clear();
     recognizer.finish(&mut committed)?;
     for c in committed.drain(..) {
+        stats.cuts.push(c);
         stream.push_phone(c)?;
     }
     stream.set_tentative(&[]);
     // Frames of the last of the audio still go out at their deadlines.
-    let total = (heard_end as f64 / 16_000.0 * args.fps).round() as u32;
+    let total = (heard_end as f64 / 16_000.0 * fps).round() as u32;
     while stream.next_frame() < total {
         let now = heard_end as f64 / 16_000.0 + last_at.elapsed().as_secs_f64();
-        let mut due = Vec::new();
+        due.clear();
         stream.emit_due(now, &mut |f, how| {
             if f.index < total {
                 due.push((f, how));
             }
         });
-        for (f, how) in due {
-            emit(f, how, &clock, &mut out)?;
+        for &(f, how) in &due {
+            emit(f, how, &clock, &mut stats)?;
         }
-        std::thread::sleep(Duration::from_millis(2));
+        std::thread::sleep(Duration::from_millis(1));
     }
-    if std::env::var_os("XSHEET_DEBUG").is_some() {
-        eprintln!(
-            "xsheet live: capture clock covers {:?} to {:?} (samples), {} chunks",
-            clock.chunks.front().map(|c| c.0),
-            clock.chunks.back().map(|c| c.1),
-            clock.chunks.len()
-        );
-    }
-    let overruns = input.overruns();
+    stats.audio_seconds = heard_end as f64 / 16_000.0;
+    stats.overruns = input.overruns();
+    Ok(stats)
+}
+
+/// Runs the live pipeline.
+pub fn live(args: LiveArgs) -> Result<()> {
+    let delay = args.delay_ms / 1000.0;
+    let config = Config::at_fps(args.fps);
+    config.validate()?;
+    let fallback = match args.fallback {
+        FallbackArg::Hold => Fallback::Hold,
+        FallbackArg::Rest => Fallback::Rest,
+    };
+    let input = match (&args.input, &args.device) {
+        (Some(path), _) => LiveInput::from_file_paced(path)?,
+        (None, device) => LiveInput::open(device.as_deref())?,
+    };
+    eprintln!(
+        "xsheet live: {} at {} Hz; delay D = {} ms (+ capture {} ms)",
+        input.info().name,
+        input.info().rate,
+        args.delay_ms,
+        input.output_delay() as f64 / 16.0
+    );
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let fps = args.fps;
+    let stats = run(input, config, delay, fallback, |f, how, latency| {
+        let t = f64::from(f.index) / fps;
+        let line = serde_json::json!({
+            "frame": f.index,
+            "time": (t * 1e6).round() / 1e6,
+            "from": f.from.get(),
+            "to": f.to.get(),
+            "offset": f.offset,
+            "phone": f.phone.name(),
+            "eyes": f.eyes.name(),
+            "emotion": f.emotion.map(|e| e.name()),
+            "latency_ms": latency.map(|l| (l * 10.0).round() / 10.0),
+            "provenance": provenance_name(how),
+        });
+        writeln!(out, "{line}")?;
+        out.flush()?;
+        Ok(())
+    })?;
+    let mut latencies: Vec<f64> = stats.frames.iter().filter_map(|f| f.2).collect();
     latencies.sort_by(f64::total_cmp);
     eprintln!(
         "xsheet live: {} frames; latency p50 {:.1} ms, p95 {:.1} ms, max {:.1} ms; {} overruns",
-        latencies.len(),
+        stats.frames.len(),
         percentile(&latencies, 0.5),
         percentile(&latencies, 0.95),
         latencies.last().copied().unwrap_or(0.0),
-        overruns
+        stats.overruns
     );
-    if overruns > 0 {
-        bail!("{overruns} capture chunks were lost (overruns)");
+    if stats.overruns > 0 {
+        bail!("{} capture chunks were lost (overruns)", stats.overruns);
+    }
+    Ok(())
+}
+
+/// The provenance as the JSON lines write it.
+pub fn provenance_name(how: Provenance) -> &'static str {
+    match how {
+        Provenance::Final => "final",
+        Provenance::Provisional => "provisional",
+        Provenance::Fallback => "fallback",
+    }
+}
+
+/// `xsheet bench latency` arguments.
+#[derive(Args)]
+pub struct BenchLatencyArgs {
+    /// A folder of WAVs (with `.phn` hand labels where available): fixtures/ or timit-dev.
+    #[arg(long, value_name = "DIR")]
+    pub corpus: PathBuf,
+    /// The delays to try, in ms.
+    #[arg(long, value_delimiter = ',', default_value = "50,100,150,200,300")]
+    pub delay_ms: Vec<f64>,
+    /// Use only the first N files.
+    #[arg(long)]
+    pub limit: Option<usize>,
+}
+
+/// Process CPU seconds so far (user + system), from /proc.
+fn cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            let rest = s.rsplit_once(')')?.1.to_string();
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            let utime: f64 = f.get(11)?.parse().ok()?;
+            let stime: f64 = f.get(12)?.parse().ok()?;
+            Some((utime + stime) / 100.0)
+        })
+        .unwrap_or(0.0)
+}
+
+/// Streams every file at real-time pace for each delay and prints the latency/accuracy curve.
+pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
+    let mut wavs: Vec<PathBuf> = std::fs::read_dir(&args.corpus)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "wav"))
+        .collect();
+    wavs.sort();
+    if let Some(n) = args.limit {
+        wavs.truncate(n);
+    }
+    if wavs.is_empty() {
+        bail!("{}: no .wav files", args.corpus.display());
+    }
+    let keymap = xsheet::KeyMap::default();
+    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_as_offline\tkeyframe_acc\tcpu_per_audio_s\toverruns\tfiles");
+    for &d in &args.delay_ms {
+        let (mut lat, mut same, mut total, mut kf_ok, mut kf_n) =
+            (Vec::new(), 0usize, 0usize, 0usize, 0usize);
+        let (mut cpu, mut audio, mut overruns) = (0.0, 0.0, 0u64);
+        for wav in &wavs {
+            let input = LiveInput::from_file_paced(wav)?;
+            let c0 = cpu_seconds();
+            let stats = run(
+                input,
+                Config::default(),
+                d / 1000.0,
+                Fallback::Hold,
+                |_, _, _| Ok(()),
+            )?;
+            cpu += cpu_seconds() - c0;
+            audio += stats.audio_seconds;
+            overruns += stats.overruns;
+            // The same recognizer offline: its committed cuts through the batch engine.
+            let offline = xsheet::rules::animate(
+                &xsheet::Cuts {
+                    phones: stats.cuts.clone(),
+                    ..xsheet::Cuts::default()
+                },
+                &Config::default(),
+            )?;
+            for ((f, _, l), g) in stats.frames.iter().zip(&offline.frames) {
+                total += 1;
+                same += usize::from(f == g);
+                if let Some(l) = l {
+                    lat.push(*l);
+                }
+            }
+            let phn = wav.with_extension("phn");
+            if phn.exists() {
+                let reference =
+                    xsheet::cuts::read_file(&phn, Some("timit"), &Default::default())?.cuts;
+                let key_at = |t: f64| {
+                    reference
+                        .phones
+                        .iter()
+                        .find(|c| c.start <= t && t < c.end)
+                        .map_or(1, |c| keymap.spec(c.phone).first(true).get())
+                };
+                for (f, _, _) in &stats.frames {
+                    let t = (f64::from(f.index) + 0.5) / 30.0;
+                    if t >= reference.duration() {
+                        continue;
+                    }
+                    kf_n += 1;
+                    kf_ok += usize::from(keymap.spec(f.phone).first(true).get() == key_at(t));
+                }
+            }
+        }
+        lat.sort_by(f64::total_cmp);
+        println!(
+            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{}\t{:.3}\t{overruns}\t{}",
+            percentile(&lat, 0.5),
+            percentile(&lat, 0.95),
+            lat.last().copied().unwrap_or(0.0),
+            100.0 * same as f64 / total.max(1) as f64,
+            if kf_n > 0 {
+                format!("{:.1}%", 100.0 * kf_ok as f64 / kf_n as f64)
+            } else {
+                "-".into()
+            },
+            cpu / audio.max(1e-9),
+            wavs.len()
+        );
     }
     Ok(())
 }

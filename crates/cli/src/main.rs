@@ -69,6 +69,16 @@ enum Command {
     Devices,
     /// Lip-sync a live voice at a fixed delay: one JSON line per frame on standard output.
     Live(live::LiveArgs),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Stream a corpus at real-time pace for each delay D: latency, agreement with offline,
+    /// keyframe accuracy, CPU, overruns.
+    Latency(live::BenchLatencyArgs),
 }
 
 /// How cut files are read.
@@ -216,6 +226,7 @@ fn main() -> ExitCode {
         Command::Avatar(cmd) => visual::avatar_command(cmd),
         Command::Devices => devices(),
         Command::Live(args) => live::live(args),
+        Command::Bench(BenchCommand::Latency(args)) => live::bench_latency(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
