@@ -347,3 +347,33 @@ fn render_a_sprite_sheet() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no avatar 'nobody'"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn live_streams_a_file_at_a_fixed_delay() {
+    let wav = fixture("love.wav");
+    let out = stdout(&xsheet(&["live", "--input", &wav, "--delay-ms", "150"]));
+    let frames: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("one JSON object per line"))
+        .collect();
+    // love.wav is 0.975 s: round(0.975 × 30) frames, numbered in order, each with its latency.
+    assert_eq!(frames.len(), 29);
+    for (i, f) in frames.iter().enumerate() {
+        assert_eq!(f["frame"].as_u64(), Some(i as u64));
+        for key in [
+            "time",
+            "from",
+            "to",
+            "offset",
+            "phone",
+            "eyes",
+            "emotion",
+            "latency_ms",
+        ] {
+            assert!(f.get(key).is_some(), "frame {i} has {key}");
+        }
+    }
+    let bad = xsheet(&["live", "--input", &fixture("love.tsv")]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("not a WAV"));
+}
