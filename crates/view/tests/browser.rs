@@ -1,0 +1,318 @@
+//! The live view in a real headless Chromium, driven over the Chrome DevTools Protocol: the page
+//! loads the default avatar, a fixture plays at real-time pace, and the page must keep up, draw
+//! every frame and none late, and its canvas must change.
+//!
+//! Skipped, with a message, when no `chromium` is installed (`XSHEET_CHROMIUM` names another).
+
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
+use xsheet_avatar::Avatar;
+use xsheet_view::{play_paced, serve, ViewConfig};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn find_chromium() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("XSHEET_CHROMIUM") {
+        return Some(PathBuf::from(p));
+    }
+    let path = std::env::var_os("PATH")?;
+    for dir in std::env::split_paths(&path) {
+        for name in ["chromium", "chromium-browser"] {
+            let p = dir.join(name);
+            if p.is_file() {
+                return Some(p);
+            }
+        }
+    }
+    None
+}
+
+/// The browser process and its profile folder, both gone on drop.
+struct Browser {
+    child: Child,
+    dir: PathBuf,
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+fn launch(exe: &Path, dir: &Path) -> (Browser, u16, String) {
+    let profile = dir.join("profile");
+    std::fs::create_dir_all(&profile).expect("profile dir");
+    let child = Command::new(exe)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            // Keep timers at full rate: the page schedules every frame with setTimeout.
+            "--disable-background-timer-throttling",
+            "--disable-renderer-backgrounding",
+            "--remote-debugging-port=0",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg("about:blank")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start chromium");
+    let browser = Browser {
+        child,
+        dir: profile.clone(),
+    };
+    let file = profile.join("DevToolsActivePort");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        if let Ok(text) = std::fs::read_to_string(&file) {
+            let mut lines = text.lines();
+            if let (Some(port), Some(path)) = (lines.next(), lines.next()) {
+                if let Ok(port) = port.trim().parse::<u16>() {
+                    return (browser, port, path.trim().to_string());
+                }
+            }
+        }
+        assert!(
+            Instant::now() < deadline,
+            "chromium wrote no DevToolsActivePort"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// A DevTools Protocol client on the browser's socket, in flat session mode.
+struct Cdp {
+    ws: tungstenite::WebSocket<TcpStream>,
+    next: u64,
+    session: Option<String>,
+}
+
+impl Cdp {
+    fn connect(port: u16, path: &str) -> Cdp {
+        let stream = TcpStream::connect(("127.0.0.1", port)).expect("connect devtools");
+        stream
+            .set_read_timeout(Some(Duration::from_secs(30)))
+            .expect("timeout");
+        let url = format!("ws://127.0.0.1:{port}{path}");
+        let (ws, _) = tungstenite::client(url.as_str(), stream).expect("devtools handshake");
+        Cdp {
+            ws,
+            next: 1,
+            session: None,
+        }
+    }
+
+    fn call(&mut self, method: &str, params: Value) -> Value {
+        let id = self.next;
+        self.next += 1;
+        let mut msg = json!({ "id": id, "method": method, "params": params });
+        if let Some(s) = &self.session {
+            msg["sessionId"] = json!(s);
+        }
+        self.ws
+            .send(tungstenite::Message::Text(msg.to_string().into()))
+            .expect("send to devtools");
+        loop {
+            let reply = self.ws.read().expect("read from devtools");
+            let tungstenite::Message::Text(text) = reply else {
+                continue;
+            };
+            let v: Value = serde_json::from_str(text.as_str()).expect("devtools json");
+            if v["id"] == json!(id) {
+                assert!(v.get("error").is_none(), "{method}: {}", v["error"]);
+                return v["result"].clone();
+            }
+        }
+    }
+
+    /// `JSON.stringify(window.xsheetView)`, parsed (null before the page has set it).
+    fn view_state(&mut self) -> Value {
+        let r = self.call(
+            "Runtime.evaluate",
+            json!({ "expression": "JSON.stringify(window.xsheetView || null)", "returnByValue": true }),
+        );
+        let text = r["result"]["value"].as_str().unwrap_or("null").to_string();
+        serde_json::from_str(&text).unwrap_or(Value::Null)
+    }
+
+    fn screenshot(&mut self, path: &Path) -> image::RgbaImage {
+        let r = self.call("Page.captureScreenshot", json!({ "format": "png" }));
+        let bytes = base64(r["data"].as_str().expect("screenshot data"));
+        std::fs::write(path, &bytes).expect("write screenshot");
+        image::load_from_memory(&bytes)
+            .expect("decode screenshot")
+            .to_rgba8()
+    }
+}
+
+/// Standard base64, padding allowed.
+fn base64(text: &str) -> Vec<u8> {
+    let value = |c: u8| -> Option<u32> {
+        Some(match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' => 62,
+            b'/' => 63,
+            _ => return None,
+        } as u32)
+    };
+    let mut out = Vec::with_capacity(text.len() * 3 / 4);
+    let (mut acc, mut bits) = (0u32, 0u32);
+    for v in text.bytes().filter_map(value) {
+        acc = (acc << 6) | v;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+            acc &= (1 << bits) - 1;
+        }
+    }
+    out
+}
+
+fn num(v: &Value, field: &str) -> i64 {
+    v[field].as_i64().unwrap_or(-1)
+}
+
+#[test]
+fn base64_decodes() {
+    assert_eq!(base64("aGVsbG8="), b"hello");
+    assert_eq!(base64("aGk="), b"hi");
+}
+
+#[test]
+fn the_page_keeps_up_in_headless_chromium() {
+    let Some(exe) = find_chromium() else {
+        println!("skipped: no chromium on PATH (apt-get install chromium, or set XSHEET_CHROMIUM)");
+        return;
+    };
+    let root = root();
+    let avatar = Avatar::load(&root.join("models/avatars/default")).expect("default avatar");
+    let cuts = xsheet_cuts::read_file(
+        &root.join("fixtures/love.segs"),
+        None,
+        &xsheet_cuts::ReadOptions::default(),
+    )
+    .expect("love.segs")
+    .cuts;
+    let config = xsheet_rules::Config::default();
+    let animation = xsheet_rules::animate(&cuts, &config).expect("animate");
+    let n = animation.frames.len();
+    let fps = animation.fps;
+    let delay = Duration::from_millis(100);
+
+    let server = serve(ViewConfig::new(Arc::new(avatar), fps)).expect("serve");
+    let tmp = std::env::temp_dir().join(format!(
+        "xsheet-view-test-{}-{}",
+        std::process::id(),
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos())
+    ));
+    std::fs::create_dir_all(&tmp).expect("temp dir");
+    let (_browser, port, path) = launch(&exe, &tmp);
+    let mut cdp = Cdp::connect(port, &path);
+    let target = cdp.call("Target.createTarget", json!({ "url": "about:blank" }));
+    let target_id = target["targetId"].as_str().expect("targetId").to_string();
+    let attached = cdp.call(
+        "Target.attachToTarget",
+        json!({ "targetId": target_id, "flatten": true }),
+    );
+    cdp.session = Some(
+        attached["sessionId"]
+            .as_str()
+            .expect("sessionId")
+            .to_string(),
+    );
+    cdp.call(
+        "Emulation.setDeviceMetricsOverride",
+        json!({ "width": 480, "height": 340, "deviceScaleFactor": 1, "mobile": false }),
+    );
+    cdp.call("Page.navigate", json!({ "url": server.url() }));
+
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        let s = cdp.view_state();
+        if s["ready"] == json!(true) && s["connected"] == json!(true) && server.clients() > 0 {
+            break;
+        }
+        assert!(Instant::now() < deadline, "page never got ready: {s}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let shot_start = cdp.screenshot(&tmp.join("start.png"));
+
+    let sender = server.sender();
+    let frames = animation.clone();
+    let player = std::thread::spawn(move || play_paced(&frames, &sender, delay));
+    let clock = server.sender();
+    let delay_frames = (delay.as_secs_f64() * fps).ceil() as i64;
+    let (mut max_lag, mut max_raw_lag, mut samples) = (0i64, 0i64, 0usize);
+    let mut shot_mid = None;
+    while !player.is_finished() {
+        let now = clock.now();
+        // The last frame due by now: pushed at least `delay` ago.
+        let due = server
+            .sent_times()
+            .iter()
+            .filter(|(_, at)| *at + delay <= now)
+            .map(|(i, _)| i64::from(*i))
+            .max()
+            .unwrap_or(-1);
+        let sent = server.last_sent().map_or(-1, i64::from);
+        let s = cdp.view_state();
+        let drawn = num(&s, "lastDrawnFrame");
+        max_lag = max_lag.max(due - drawn);
+        max_raw_lag = max_raw_lag.max(sent - drawn);
+        samples += 1;
+        if shot_mid.is_none() && drawn >= (n / 2) as i64 {
+            shot_mid = Some((drawn, cdp.screenshot(&tmp.join("mid.png"))));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let delivered = player.join().expect("player");
+    std::thread::sleep(delay + Duration::from_millis(300));
+    let end = cdp.view_state();
+    println!(
+        "frames {n} at {fps} fps, delivered {delivered}, samples {samples}, max lag behind due {max_lag}, \
+         max lag behind last_sent {max_raw_lag} (delay = {delay_frames} frames), page {end}, \
+         screenshots in {}",
+        tmp.display()
+    );
+    assert_eq!(delivered, n, "every frame reached the page");
+    assert_eq!(server.last_sent(), Some((n - 1) as u32));
+    assert!(max_lag <= 2, "the page fell {max_lag} frames behind");
+    assert!(
+        max_raw_lag <= 2 + delay_frames,
+        "{max_raw_lag} behind last_sent"
+    );
+    assert_eq!(num(&end, "drawn"), n as i64, "drew every frame: {end}");
+    assert_eq!(num(&end, "lastDrawnFrame"), (n - 1) as i64);
+    assert_eq!(num(&end, "late"), 0, "frames drawn late: {end}");
+    assert_eq!(num(&end, "dropped"), 0, "frames dropped: {end}");
+    assert_eq!(server.dropped(), 0);
+    let (mid_frame, shot_mid) = shot_mid.expect("a screenshot mid-stream");
+    assert_eq!(shot_mid.dimensions(), shot_start.dimensions());
+    let changed = shot_mid
+        .pixels()
+        .zip(shot_start.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    println!("mid-stream screenshot (frame {mid_frame}): {changed} pixels differ from the start");
+    assert!(changed > 100, "the canvas did not change");
+}

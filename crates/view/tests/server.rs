@@ -1,0 +1,180 @@
+//! The view server without a browser: its routes, the bind rule, and the WebSocket messages.
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::path::Path;
+use std::sync::{Arc, OnceLock};
+use std::time::Duration;
+
+use serde_json::Value;
+use xsheet_avatar::Avatar;
+use xsheet_view::{play_paced, serve, ViewConfig, ViewServer};
+
+/// The default avatar, loaded once for every test here.
+fn avatar() -> Arc<Avatar> {
+    static AVATAR: OnceLock<Arc<Avatar>> = OnceLock::new();
+    AVATAR
+        .get_or_init(|| {
+            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/avatars/default");
+            Arc::new(Avatar::load(&dir).expect("default avatar"))
+        })
+        .clone()
+}
+
+/// A plain HTTP/1.1 GET: the status code and the body.
+fn get(addr: SocketAddr, path: &str) -> (u16, Vec<u8>) {
+    let mut s = TcpStream::connect(addr).expect("connect");
+    s.set_read_timeout(Some(Duration::from_secs(10)))
+        .expect("timeout");
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
+    )
+    .expect("request");
+    let mut raw = Vec::new();
+    s.read_to_end(&mut raw).expect("response");
+    let split = raw
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .expect("headers end");
+    let head = String::from_utf8_lossy(&raw[..split]).to_string();
+    let code = head
+        .split_whitespace()
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .expect("status");
+    let mut body = raw[split + 4..].to_vec();
+    if head
+        .to_ascii_lowercase()
+        .contains("transfer-encoding: chunked")
+    {
+        body = unchunk(&body);
+    }
+    (code, body)
+}
+
+fn unchunk(mut data: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    while let Some(end) = data.windows(2).position(|w| w == b"\r\n") {
+        let size = usize::from_str_radix(String::from_utf8_lossy(&data[..end]).trim(), 16)
+            .expect("chunk size");
+        if size == 0 {
+            break;
+        }
+        out.extend_from_slice(&data[end + 2..end + 2 + size]);
+        data = &data[end + 2 + size + 2..];
+    }
+    out
+}
+
+fn server() -> ViewServer {
+    serve(ViewConfig::new(avatar(), 30.0)).expect("serve")
+}
+
+#[test]
+fn serves_the_page_the_avatar_and_every_picture() {
+    let server = server();
+    assert!(server.addr().ip().is_loopback());
+    let addr = server.addr();
+    let (code, page) = get(addr, "/");
+    assert_eq!(code, 200);
+    assert!(String::from_utf8_lossy(&page).contains("window.xsheetView"));
+    let (code, info) = get(addr, "/avatar.json");
+    assert_eq!(code, 200);
+    let info: Value = serde_json::from_slice(&info).expect("json");
+    assert_eq!(info["name"], "default");
+    assert_eq!(info["size"], serde_json::json!([256, 256]));
+    let mut paths: Vec<String> = (1..=8).map(|k| format!("/key/{k}.png")).collect();
+    for a in 1..=8 {
+        for b in a + 1..=8 {
+            paths.push(format!("/strip/{a}-{b}.png"));
+        }
+    }
+    for p in info["poses"].as_array().expect("poses") {
+        paths.push(format!("/eyes/{}.png", p.as_str().expect("pose")));
+    }
+    assert_eq!(paths.len(), 8 + 28 + 13);
+    for p in &paths {
+        let (code, body) = get(addr, p);
+        assert_eq!(code, 200, "{p}");
+        assert!(body.starts_with(b"\x89PNG"), "{p}");
+    }
+    assert_eq!(get(addr, "/strip/2-1.png").0, 404);
+    assert_eq!(get(addr, "/key/../avatar.toml").0, 404);
+}
+
+#[test]
+fn refuses_a_remote_bind_unless_allowed() {
+    let mut config = ViewConfig::new(avatar(), 30.0);
+    config.bind = "0.0.0.0:0".parse().expect("addr");
+    let err = serve(config.clone()).expect_err("refused");
+    assert!(err.to_string().contains("allow_remote"), "{err}");
+    config.allow_remote = true;
+    let server = serve(config).expect("allowed");
+    assert!(server.addr().ip().is_unspecified());
+}
+
+#[test]
+fn the_websocket_pushes_every_frame_paced() {
+    let server = server();
+    let url = format!("ws://{}/ws", server.addr());
+    let (mut ws, _) = tungstenite::connect(url.as_str()).expect("ws");
+    let first = ws.read().expect("sync");
+    let sync: Value = serde_json::from_str(first.to_text().expect("text")).expect("json");
+    assert!(sync["sync"].as_f64().is_some(), "{sync}");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let cuts = xsheet_cuts::read_file(
+        &root.join("fixtures/love.segs"),
+        None,
+        &xsheet_cuts::ReadOptions::default(),
+    )
+    .expect("love.segs")
+    .cuts;
+    let animation =
+        xsheet_rules::animate(&cuts, &xsheet_rules::Config::default()).expect("animate");
+    let sender = server.sender();
+    let delivered = play_paced(&animation, &sender, Duration::from_millis(50));
+    assert_eq!(delivered, animation.frames.len());
+    for frame in &animation.frames {
+        let msg = ws.read().expect("frame");
+        let v: Value = serde_json::from_str(msg.to_text().expect("text")).expect("json");
+        assert_eq!(v["frame"], frame.index);
+        assert_eq!(v["from"], frame.from.get());
+        assert_eq!(v["to"], frame.to.get());
+        assert_eq!(v["offset"], frame.offset);
+        assert_eq!(v["eyes"], frame.eyes.name());
+        assert_eq!(v["emotion"].as_str(), frame.emotion.map(|e| e.name()));
+        let delay = v["delay_ms"].as_f64().expect("delay");
+        assert!((delay - 50.0).abs() < 5.0, "delay {delay}");
+    }
+    assert_eq!(server.last_sent(), Some(animation.frames.len() as u32 - 1));
+    // Absolute deadlines: frame i went out at i/fps after the first, within a few ms.
+    let times = server.sent_times();
+    let t0 = times[0].1;
+    for (i, at) in &times {
+        let want = f64::from(*i) / animation.fps;
+        let got = (*at - t0).as_secs_f64();
+        assert!(
+            (got - want).abs() < 0.01,
+            "frame {i} sent at {got}, not {want}"
+        );
+    }
+    assert_eq!(server.dropped(), 0);
+}
+
+#[test]
+fn stopping_closes_open_websockets() {
+    let server = server();
+    let url = format!("ws://{}/ws", server.addr());
+    let (mut ws, _) = tungstenite::connect(url.as_str()).expect("ws");
+    ws.read().expect("sync");
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        server.stop();
+        let _ = done_tx.send(());
+    });
+    done_rx
+        .recv_timeout(Duration::from_secs(10))
+        .expect("the server stopped with a page connected");
+    drop(ws);
+}
