@@ -32,6 +32,19 @@ pub struct LiveArgs {
     /// Frames per second.
     #[arg(long, default_value_t = 30.0)]
     pub fps: f64,
+    /// Also show the avatar talking in a web page served on 127.0.0.1 (the URL is printed).
+    #[arg(long)]
+    pub view: bool,
+    /// The avatar for --view.
+    #[arg(long, value_name = "NAME", default_value = "default")]
+    pub avatar: String,
+    /// Where --view listens (default 127.0.0.1 on a free port).
+    #[arg(long, value_name = "ADDR:PORT")]
+    pub bind: Option<std::net::SocketAddr>,
+    /// Let --view listen on an address other than loopback (anyone who can reach it sees the
+    /// avatar).
+    #[arg(long)]
+    pub allow_remote: bool,
 }
 
 /// `--fallback`.
@@ -190,10 +203,28 @@ pub fn live(args: LiveArgs) -> Result<()> {
         args.delay_ms,
         input.output_delay() as f64 / 16.0
     );
+    let view = if args.view {
+        let avatar = std::sync::Arc::new(crate::visual::load_avatar(&args.avatar)?);
+        let mut vc = xsheet_view::ViewConfig::new(avatar, args.fps);
+        if let Some(bind) = args.bind {
+            vc.bind = bind;
+        }
+        vc.allow_remote = args.allow_remote;
+        let server = xsheet_view::serve(vc)?;
+        eprintln!("xsheet live: the avatar is at {}", server.url());
+        Some(server)
+    } else {
+        None
+    };
+    let sender = view.as_ref().map(|v| v.sender());
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let fps = args.fps;
     let stats = run(input, config, delay, fallback, |f, how, latency| {
+        if let Some(s) = &sender {
+            // The frame goes out now, at its deadline: the page draws it at once.
+            s.push(*f, s.now());
+        }
         let t = f64::from(f.index) / fps;
         let line = serde_json::json!({
             "frame": f.index,
