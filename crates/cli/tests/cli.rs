@@ -265,7 +265,7 @@ fn cuts_and_sync_from_audio() {
         "sync",
         &wav,
         "--transcript",
-        "I <love> you.",
+        "I love <love> you.",
         "--format",
         "json",
         "--progress",

@@ -10,6 +10,8 @@
 //! | stage | module | what it does |
 //! |---|---|---|
 //! | types | [`core`] | phones, phone sets, keyframes, cuts, frames, the one [`Error`] |
+//! | capture | [`capture`] | WAV in, any rate, depth and channel count, resampled to 16 kHz |
+//! | phoneme cuts | [`recognize`] | forced alignment and recognition (PocketSphinx), files, external programs |
 //! | cuts | [`cuts`] | read and write TextGrid, TIMIT, HTK, Festival, MBROLA, Sphinx, JSON, TSV |
 //! | rules | [`rules`] | the X-sheet, the master structure and the one streaming rule engine |
 //! | frames out | [`export`] | JSON, X-sheets, TSV, Rhubarb-compatible cues, Moho `.dat` |
@@ -100,6 +102,24 @@
 //! # Ok::<(), xsheet::Error>(())
 //! ```
 //!
+//! ## From a recording
+//!
+//! With a transcript the phones are force-aligned; without, they are recognised:
+//!
+//! ```
+//! use xsheet::recognize::{Audio, PhonemeSource, PocketSphinx, Recognizer};
+//!
+//! let audio = xsheet::capture::read_all_16k("../../fixtures/love.wav")?;
+//! let samples = audio.to_i16();
+//! let mut sphinx = PocketSphinx::new(Recognizer::Words)?;
+//! let cuts = sphinx.cuts(Audio { samples: &samples, path: None }, Some("I love <love> you."))?;
+//! let words: Vec<&str> = cuts.words.iter().map(|w| w.word.as_str()).collect();
+//! assert_eq!(words, ["I", "love", "you"]);
+//! let animation = xsheet::rules::animate(&cuts, &Default::default())?;
+//! assert!(animation.frames.iter().any(|f| f.emotion == Some(xsheet::Emotion::Love)));
+//! # Ok::<(), xsheet::Error>(())
+//! ```
+//!
 //! ## Writing files
 //!
 //! ```
@@ -119,9 +139,11 @@
 //! # Ok::<(), xsheet::Error>(())
 //! ```
 
+pub use xsheet_capture as capture;
 pub use xsheet_core as core;
 pub use xsheet_cuts as cuts;
 pub use xsheet_export as export;
+pub use xsheet_recognize as recognize;
 pub use xsheet_rules as rules;
 
 pub use xsheet_core::{
