@@ -91,11 +91,14 @@ pub struct RunStats {
 
 /// Runs the pipeline on one input: capture → streaming recognition → the engine at delay D.
 /// `on_frame` sees each frame as it goes out.
+/// `keep` says whether the frames and cuts are kept for the caller (the benchmark compares them
+/// with offline); a live session keeps nothing, so its memory stays flat.
 pub fn run(
     mut input: LiveInput,
     config: Config,
     delay: f64,
     fallback: Fallback,
+    keep: bool,
     mut on_frame: impl FnMut(&Frame, Provenance, Option<f64>) -> Result<()>,
 ) -> Result<RunStats> {
     let fps = config.fps;
@@ -140,7 +143,9 @@ pub fn run(
                 committed.clear();
                 recognizer.feed(&chunk.samples, &mut committed, &mut tentative)?;
                 for c in committed.drain(..) {
-                    stats.cuts.push(c);
+                    if keep {
+                        stats.cuts.push(c);
+                    }
                     stream.push_phone(c)?;
                 }
                 stream.set_tentative(&tentative);
@@ -159,7 +164,9 @@ pub fn run(
     committed.clear();
     recognizer.finish(&mut committed)?;
     for c in committed.drain(..) {
-        stats.cuts.push(c);
+        if keep {
+            stats.cuts.push(c);
+        }
         stream.push_phone(c)?;
     }
     stream.set_tentative(&[]);
@@ -220,7 +227,14 @@ pub fn live(args: LiveArgs) -> Result<()> {
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let fps = args.fps;
-    let stats = run(input, config, delay, fallback, |f, how, latency| {
+    // Latencies in 0.1 ms bins up to 10 s: a fixed-size histogram, not a growing list.
+    let mut histogram = vec![0u64; 100_001];
+    let mut frames = 0u64;
+    let stats = run(input, config, delay, fallback, false, |f, how, latency| {
+        frames += 1;
+        if let Some(l) = latency {
+            histogram[((l * 10.0).round() as usize).min(100_000)] += 1;
+        }
         if let Some(s) = &sender {
             // The frame goes out now, at its deadline: the page draws it at once.
             s.push(*f, s.now());
@@ -242,14 +256,23 @@ pub fn live(args: LiveArgs) -> Result<()> {
         out.flush()?;
         Ok(())
     })?;
-    let mut latencies: Vec<f64> = stats.frames.iter().filter_map(|f| f.2).collect();
-    latencies.sort_by(f64::total_cmp);
+    let counted: u64 = histogram.iter().sum();
+    let quantile = |q: f64| {
+        let target = (q * counted as f64).ceil().max(1.0) as u64;
+        let mut seen = 0;
+        for (bin, n) in histogram.iter().enumerate() {
+            seen += n;
+            if seen >= target {
+                return bin as f64 / 10.0;
+            }
+        }
+        0.0
+    };
     eprintln!(
-        "xsheet live: {} frames; latency p50 {:.1} ms, p95 {:.1} ms, max {:.1} ms; {} overruns",
-        stats.frames.len(),
-        percentile(&latencies, 0.5),
-        percentile(&latencies, 0.95),
-        latencies.last().copied().unwrap_or(0.0),
+        "xsheet live: {frames} frames; latency p50 {:.1} ms, p95 {:.1} ms, max {:.1} ms; {} overruns",
+        quantile(0.5),
+        quantile(0.95),
+        quantile(1.0),
         stats.overruns
     );
     if stats.overruns > 0 {
@@ -322,6 +345,7 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
                 Config::default(),
                 d / 1000.0,
                 Fallback::Hold,
+                true,
                 |_, _, _| Ok(()),
             )?;
             cpu += cpu_seconds() - c0;
