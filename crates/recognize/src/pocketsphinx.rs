@@ -191,9 +191,7 @@ impl PocketSphinx {
             let piece = match aligned {
                 Some(mut a) => {
                     next += a.words.len();
-                    if let Some(reach) = snap_reach() {
-                        vad::snap_pauses(&mut a.phones, chunk, offset, reach);
-                    }
+                    vad::snap_pauses(&mut a.phones, chunk, offset, SNAP_REACH);
                     a
                 }
                 None => {
@@ -286,10 +284,6 @@ impl PocketSphinx {
 /// How far a boundary between a pause and speech may move to meet the audio's level (60 ms,
 /// measured best on the dev set: none 79.1% keyframe accuracy, 40 ms 79.7%, 60 ms 80.0%).
 const SNAP_REACH: f64 = 0.060;
-
-fn snap_reach() -> Option<f64> {
-    Some(SNAP_REACH)
-}
 
 /// Peak below -60 dBFS.
 fn is_silent(samples: &[i16]) -> bool {

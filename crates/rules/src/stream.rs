@@ -54,8 +54,6 @@ pub struct DelayedStream {
     fallback: Fallback,
     last: Option<Frame>,
     uncovered_since: Option<u32>,
-    words: Vec<WordCut>,
-    committed: Vec<PhoneCut>,
     tentative: Vec<PhoneCut>,
     late_decisions: u64,
 }
@@ -78,8 +76,6 @@ impl DelayedStream {
             fallback,
             last: None,
             uncovered_since: None,
-            words: Vec::new(),
-            committed: Vec::new(),
             tentative: Vec::with_capacity(16),
             late_decisions: 0,
         })
@@ -103,9 +99,7 @@ impl DelayedStream {
 
     /// A word, before the phones that fall in it.
     pub fn push_word(&mut self, word: &WordCut) -> Result<(), Error> {
-        self.engine.push_word(word)?;
-        self.words.push(word.clone());
-        Ok(())
+        self.engine.push_word(word)
     }
 
     /// A committed phone cut.
@@ -123,11 +117,6 @@ impl DelayedStream {
             }
         })?;
         self.late_decisions += late;
-        self.committed.push(cut);
-        // Only the phones the engine still holds can change; keep the window short.
-        if self.committed.len() > 8 {
-            self.committed.drain(..self.committed.len() - 8);
-        }
         Ok(())
     }
 
