@@ -336,6 +336,9 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
     for &d in &args.delay_ms {
         let (mut lat, mut same, mut total, mut kf_ok, mut kf_n) =
             (Vec::new(), 0usize, 0usize, 0usize, 0usize);
+        // Per provenance (final, provisional, fallback): frames, and frames showing the same image.
+        let mut by_how = [(0usize, 0usize); 3];
+        let mut why = [0usize; 4];
         let (mut cpu, mut audio, mut overruns) = (0.0, 0.0, 0u64);
         for wav in &wavs {
             let input = LiveInput::from_file_paced(wav)?;
@@ -359,9 +362,29 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
                 },
                 &Config::default(),
             )?;
-            for ((f, _, l), g) in stats.frames.iter().zip(&offline.frames) {
+            for ((f, how, l), g) in stats.frames.iter().zip(&offline.frames) {
                 total += 1;
                 same += usize::from(f == g);
+                let k = match how {
+                    Provenance::Final => 0,
+                    Provenance::Provisional => 1,
+                    _ => 2,
+                };
+                by_how[k].0 += 1;
+                by_how[k].1 += usize::from(f.image() == g.image());
+                if f.image() != g.image() {
+                    let c = if f.from != g.from {
+                        0
+                    } else if f.to != g.to {
+                        1
+                    } else {
+                        2
+                    };
+                    why[c] += 1;
+                    if f.phone != g.phone {
+                        why[3] += 1;
+                    }
+                }
                 if let Some(l) = l {
                     lat.push(*l);
                 }
@@ -402,6 +425,19 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
             cpu / audio.max(1e-9),
             wavs.len()
         );
+        if std::env::var_os("XSHEET_DEBUG").is_some() {
+            eprintln!(
+                "  differ: from {} to {} offset {} (phone differs {})",
+                why[0], why[1], why[2], why[3]
+            );
+            for (name, (n, ok)) in ["final", "provisional", "fallback"].iter().zip(by_how) {
+                eprintln!(
+                    "  {name}: {:.1}% of frames, {:.1}% same image",
+                    100.0 * n as f64 / total.max(1) as f64,
+                    100.0 * ok as f64 / n.max(1) as f64
+                );
+            }
+        }
     }
     Ok(())
 }
