@@ -6,8 +6,11 @@
 //! committed once its end lies [`COMMIT_FRAMES`] behind the newest decoded frame (a first trial
 //! found that allphone segments stop changing a median of 89 ms after their end, p90 135 ms);
 //! everything after the committed phones is the tentative guess. The utterance restarts at a
-//! committed pause once it is longer than [`RESTART_AFTER`] seconds, so that reading partial
-//! results stays cheap.
+//! committed pause once it is longer than [`RESTART_AFTER`] seconds, and at any committed phone
+//! boundary once it is longer than [`MAX_UTTERANCE`], so that reading partial results stays cheap
+//! and the decoder's per-utterance tables stay bounded (without the cap, speech without a pause
+//! the decoder recognises grew them from 13 MB to 60 MB in ten minutes). A restart feeds the new
+//! utterance the audio heard since the committed boundary again, so nothing is lost or shifted.
 
 use xsheet_core::{Error, Phone, PhoneCut};
 use xsheet_sphinx::{Decoder, Model, FRAME_RATE};
@@ -19,6 +22,14 @@ pub const COMMIT_FRAMES: u32 = 12;
 
 /// An utterance longer than this restarts at its next committed pause (seconds).
 pub const RESTART_AFTER: f64 = 8.0;
+
+/// An utterance longer than this restarts at its next committed phone boundary (seconds).
+pub const MAX_UTTERANCE: f64 = 15.0;
+
+/// The most audio kept for feeding again after a restart (16 kHz samples, 2 s). Commits lag the
+/// newest audio by well under this; if they ever lag more, the restart begins at the newest audio
+/// and the gap is counted as the committed phone's.
+const REPLAY_CAP: usize = 32_000;
 
 /// Streaming allphone recognition.
 pub struct StreamingPhones {
@@ -32,6 +43,10 @@ pub struct StreamingPhones {
     /// The end of the last committed phone (seconds from the stream's start).
     committed_end: f64,
     buf: Vec<i16>,
+    /// The samples fed since `replay_start` (at most [`REPLAY_CAP`]).
+    replay: std::collections::VecDeque<i16>,
+    /// The sample index of `replay`'s first sample.
+    replay_start: u64,
 }
 
 impl std::fmt::Debug for StreamingPhones {
@@ -72,6 +87,8 @@ impl StreamingPhones {
             committed_in_utt: 0,
             committed_end: 0.0,
             buf: Vec::with_capacity(1024),
+            replay: std::collections::VecDeque::with_capacity(REPLAY_CAP),
+            replay_start: 0,
         })
     }
 
@@ -96,6 +113,8 @@ impl StreamingPhones {
         );
         self.decoder.process(&self.buf, false)?;
         self.fed += samples.len() as u64;
+        self.replay.extend(self.buf.iter().copied());
+        self.trim_replay();
         self.collect(false, committed, tentative)
     }
 
@@ -119,24 +138,29 @@ impl StreamingPhones {
     ) -> Result<(), Error> {
         tentative.clear();
         let segs = self.decoder.segments();
+        // Fed in chunks, PocketSphinx 0.8 numbers the frames of an utterance on from the last
+        // one's (a whole-utterance decode starts at 0): the first segment starts the utterance.
+        let frame0 = segs.first().map_or(0, |s| s.start);
         let base = self.utt_start as f64 / 16_000.0;
         let now_frame = ((self.fed - self.utt_start) / 160) as u32;
         let now = self.time();
         let mut restart = false;
         for (i, s) in segs.iter().enumerate().skip(self.committed_in_utt) {
             let phone = phone_of(&s.word);
-            let end = (base + (f64::from(s.end) + 1.0) / FRAME_RATE + BOUNDARY_SHIFT).min(now);
+            let s_end = s.end.saturating_sub(frame0);
+            let end = (base + (f64::from(s_end) + 1.0) / FRAME_RATE + BOUNDARY_SHIFT).min(now);
             let start = self.committed_end;
             if end <= start {
                 continue;
             }
-            let is_final = all || s.end + COMMIT_FRAMES <= now_frame;
+            let is_final = all || s_end + COMMIT_FRAMES <= now_frame;
             let cut = PhoneCut::new(phone, start, end);
             if is_final && tentative.is_empty() {
                 committed.push(cut);
                 self.committed_end = end;
                 self.committed_in_utt = i + 1;
-                if phone == Phone::Pau && now - base > RESTART_AFTER {
+                let long = now - base;
+                if (phone == Phone::Pau && long > RESTART_AFTER) || long > MAX_UTTERANCE {
                     restart = true;
                     break;
                 }
@@ -148,19 +172,46 @@ impl StreamingPhones {
             last.end = last.end.max(now);
         }
         if restart && !all {
-            // A fresh utterance from here: the partial results stay short.
-            self.decoder.end()?;
-            self.decoder.start()?;
-            self.utt_start = self.fed;
-            self.committed_in_utt = 0;
-            // Audio after the committed pause and before the restart is counted as that pause.
-            if let Some(last) = committed.last_mut() {
-                last.end = now;
-            }
-            self.committed_end = now;
-            tentative.clear();
+            self.restart(committed, tentative)?;
         }
         Ok(())
+    }
+}
+
+impl StreamingPhones {
+    /// Drops replay audio from before the committed end (and beyond the cap).
+    fn trim_replay(&mut self) {
+        let keep_from = ((self.committed_end * 16_000.0).round() as u64)
+            .max(self.fed.saturating_sub(REPLAY_CAP as u64));
+        while self.replay_start < keep_from && self.replay.pop_front().is_some() {
+            self.replay_start += 1;
+        }
+    }
+
+    /// Starts a fresh utterance at the committed end, feeding it the audio heard since.
+    fn restart(
+        &mut self,
+        committed: &mut Vec<PhoneCut>,
+        tentative: &mut Vec<PhoneCut>,
+    ) -> Result<(), Error> {
+        self.decoder.end()?;
+        self.decoder.start()?;
+        self.trim_replay();
+        let boundary = (self.committed_end * 16_000.0).round() as u64;
+        if self.replay_start > boundary {
+            // Commits lagged more than the replay holds: the gap goes to the committed phone.
+            if let Some(last) = committed.last_mut() {
+                last.end = self.replay_start as f64 / 16_000.0;
+            }
+            self.committed_end = self.replay_start as f64 / 16_000.0;
+        }
+        self.utt_start = self.replay_start;
+        self.committed_in_utt = 0;
+        let (a, b) = self.replay.as_slices();
+        self.decoder.process(a, false)?;
+        self.decoder.process(b, false)?;
+        // Reads the replayed stretch; it is too short to restart again.
+        self.collect(false, committed, tentative)
     }
 }
 
@@ -198,5 +249,51 @@ mod tests {
         let speech = committed.iter().filter(|c| c.phone != Phone::Pau).count();
         assert!(speech > 10, "{committed:?}");
         assert!(max_lag < 1.0, "commits lag {max_lag} s");
+    }
+
+    #[test]
+    fn commits_keep_up_across_restarts() {
+        // 40 s of a looped fixture: at least two restarts (at pauses or at MAX_UTTERANCE). Chunked
+        // PocketSphinx numbers a new utterance's frames on from the last one's; read as from 0,
+        // nothing committed again until the stream had doubled its length.
+        let model = match Model::find() {
+            Ok(m) => m,
+            Err(e) => panic!("PocketSphinx is part of the build: {e}"),
+        };
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/movie.wav");
+        let audio = xsheet_capture::read_all_16k(&path).expect("wav");
+        let mut rec = StreamingPhones::new(&model).expect("recognizer");
+        let (mut committed, mut tentative) = (Vec::new(), Vec::new());
+        let mut max_lag: f64 = 0.0;
+        while rec.time() < 40.0 {
+            for chunk in audio.samples.chunks(320) {
+                rec.feed(chunk, &mut committed, &mut tentative)
+                    .expect("feed");
+                let done = committed.last().map_or(0.0, |c: &PhoneCut| c.end);
+                if rec.time() > 1.0 {
+                    max_lag = max_lag.max(rec.time() - done);
+                }
+            }
+        }
+        rec.finish(&mut committed).expect("finish");
+        assert!(max_lag < 1.0, "commits lag {max_lag} s");
+        for w in committed.windows(2) {
+            assert!((w[0].end - w[1].start).abs() < 1e-9, "{w:?}");
+        }
+        // Every loop of the fixture is heard as speech, the last as well as the first.
+        let loop_len = audio.duration_secs();
+        let last_loop = (rec.time() / loop_len).floor() - 1.0;
+        let speech_in = |k: f64| {
+            committed
+                .iter()
+                .filter(|c| {
+                    c.phone != Phone::Pau
+                        && c.start >= k * loop_len
+                        && c.end <= (k + 1.0) * loop_len
+                })
+                .count()
+        };
+        assert!(speech_in(0.0) > 10 && speech_in(last_loop) > 10);
     }
 }

@@ -9,16 +9,48 @@
 //! ([`ViewServer::sender`]), from any thread; [`play_paced`] pushes a whole animation at
 //! real-time pace.
 //!
-//! The WebSocket messages: first `{"sync": now_ms}` (the stream clock when the page connected),
-//! then one per frame:
+//! The WebSocket messages: first a hello,
 //!
 //! ```text
-//! {"frame": 12, "from": 1, "to": 8, "offset": 3, "eyes": "open", "emotion": null,
-//!  "time": 0.5, "due_ms": 612.0, "delay_ms": 100.0}
+//! {"sync": 1834.5, "fps": 30.0, "delay_d_ms": 150.0}
 //! ```
 //!
-//! `due_ms` is when the frame should be drawn, in milliseconds of the stream clock (started by
-//! [`serve`]); `delay_ms` is how far ahead of that the frame was pushed.
+//! - `sync`: the stream clock (milliseconds since [`serve`] started) when the page connected;
+//! - `fps`: the frame rate of the frames to come;
+//! - `delay_d_ms`: the pipeline's fixed delay D between the audio and the mouth, as stated with
+//!   [`ViewConfig::with_delay`] (the live engine emits frame n when its audio is D old), or
+//!   `null` when none was stated (offline playback). The page shows it as "delay D = 150 ms".
+//!
+//! then one message per frame:
+//!
+//! ```text
+//! {"frame": 120, "from": 1, "to": 1, "offset": 0, "eyes": "open", "emotion": null,
+//!  "pose": "shrug", "idle": {"kind": "shrug", "phase": 0.5, "lift_px": 8},
+//!  "time": 4.0, "due_ms": 4612.0, "lead_ms": 0.0}
+//! ```
+//!
+//! - `frame`, `from`, `to`, `offset`, `eyes`, `emotion`: the [`Frame`] (keys 1 to 8, the
+//!   offset in the strip from `from` to `to`, the eyes as [`xsheet_core::Eyes::name`], the
+//!   emotion's name or `null`);
+//! - `pose`: the eyes/brows layer to draw over the mouth, an `eyes/{pose}.png` of the avatar:
+//!   the offline renderer's choice ([`xsheet_render::Drawer::pose`]: emotion, then blink, then
+//!   idle glance or shrug, else `open`), so the page and a render draw the same face;
+//! - `idle`: the idle motion that shows on this frame, or `null`, from the render crate's own
+//!   schedule ([`xsheet_render::Drawer::idle_at`], [`xsheet_render::idle_motion`]): `kind` is
+//!   `glance_left`, `glance_right` or `shrug`, `phase` how far through it the frame is (0 to
+//!   1), and `lift_px` how many whole pixels the whole picture is moved up (a shrug lifts the
+//!   head by `sin(π·phase) × shrug_lift × height`, rounded; 0 for a glance, whose look is all
+//!   in its pose);
+//! - `time`: the frame's time in the animation, in seconds (`frame / fps`);
+//! - `due_ms`: when the page should draw the frame, in milliseconds of the stream clock;
+//! - `lead_ms`: how far ahead of `due_ms` the frame was pushed (about 0 for live frames, which
+//!   go out at their deadline; this is not D).
+//!
+//! The page keeps what it did in `window.xsheetView` (read by the tests): `delayDMs` (D as
+//! received), `leadMs`, `lastDrawnFrame`, `drawn`, `late` (frames drawn more than a frame period
+//! after their due time), `dropped` (frame numbers it never received), `lastIdle` (the last idle
+//! motion drawn: `frame`, `kind`, `phase`, `liftPx`, `pose`) and `idleDrawn` (how many frames it
+//! drew with an idle motion).
 
 use std::collections::HashMap;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
@@ -37,6 +69,8 @@ use tokio::sync::{broadcast, watch};
 use xsheet_avatar::manifest::strip_pairs;
 use xsheet_avatar::{raster, Avatar, Png, Pose};
 use xsheet_core::{Animation, Error, Frame, Key, Location, STRIP_LEN};
+use xsheet_render::Drawer;
+pub use xsheet_render::{DrawOptions, Idle, IdleKind};
 
 /// The page, embedded.
 const PAGE: &str = include_str!("page.html");
@@ -54,10 +88,17 @@ pub struct ViewConfig {
     pub allow_remote: bool,
     /// How many frames a slow page may fall behind before it loses the oldest ones.
     pub queue: usize,
+    /// The pipeline's fixed delay D between the audio and the mouth, shown on the page; `None`
+    /// (the default) for offline playback, where there is none.
+    pub delay: Option<Duration>,
+    /// How frames are drawn: the same options as the offline renderer (idle motions on or off,
+    /// how far a shrug lifts the head).
+    pub draw: DrawOptions,
 }
 
 impl ViewConfig {
-    /// The defaults for an avatar at `fps`: 127.0.0.1 on a free port, a queue of 256 frames.
+    /// The defaults for an avatar at `fps`: 127.0.0.1 on a free port, a queue of 256 frames, no
+    /// delay D stated, idle motions as the offline renderer draws them by default.
     pub fn new(avatar: Arc<Avatar>, fps: f64) -> ViewConfig {
         ViewConfig {
             avatar,
@@ -65,7 +106,16 @@ impl ViewConfig {
             bind: SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), 0),
             allow_remote: false,
             queue: 256,
+            delay: None,
+            draw: DrawOptions::default(),
         }
+    }
+
+    /// States the pipeline's delay D (the live engine emits frame n when its audio is D old),
+    /// for the page to show as "delay D = 150 ms".
+    pub fn with_delay(mut self, delay: Duration) -> ViewConfig {
+        self.delay = Some(delay);
+        self
     }
 }
 
@@ -74,6 +124,11 @@ impl ViewConfig {
 struct Shared {
     start: Instant,
     fps: f64,
+    /// The delay D, for the hello message.
+    delay: Option<Duration>,
+    /// For the pose and the idle motion of each frame, as the offline renderer picks them.
+    avatar: Arc<Avatar>,
+    draw: DrawOptions,
     tx: broadcast::Sender<Arc<str>>,
     /// The last frame number sent, or -1.
     last_sent: AtomicI64,
@@ -102,7 +157,8 @@ impl FrameSender {
     /// ([`ViewServer::dropped`]). Returns whether any page was connected.
     pub fn push(&self, frame: Frame, due: Duration) -> bool {
         let now = self.now();
-        let message = frame_message(&frame, self.shared.fps, due, now);
+        let look = self.shared.look(&frame);
+        let message = frame_message(&frame, self.shared.fps, due, now, &look);
         let sent = self.shared.tx.send(Arc::from(message)).is_ok();
         if !sent {
             self.shared.dropped.fetch_add(1, Ordering::Relaxed);
@@ -117,10 +173,91 @@ impl FrameSender {
     }
 }
 
+/// How a frame looks beyond its mouth: the eyes/brows layer and the idle motion, as the
+/// offline renderer draws it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Look {
+    /// The name of the pose drawn (one the avatar has).
+    pose: &'static str,
+    /// The idle motion that shows.
+    idle: Option<IdleShown>,
+}
+
+/// An idle motion as the page is told to draw it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdleShown {
+    /// The motion and how far through it the frame is.
+    pub idle: Idle,
+    /// How many whole pixels the whole picture moves up (a shrug's head lift; 0 for a glance).
+    pub lift_px: u32,
+}
+
+impl Shared {
+    /// The look of a frame, from the render crate's [`Drawer`].
+    fn look(&self, frame: &Frame) -> Look {
+        let drawer = Drawer::new(&self.avatar, self.fps, self.draw);
+        let pose = drawer.pose(frame);
+        // The renderer falls back to the open eyes for a pose the avatar lacks.
+        let pose = if self.avatar.pose(pose).is_some() {
+            pose.name()
+        } else {
+            "open"
+        };
+        let (_, height) = self.avatar.size();
+        let idle = drawer.idle_at(frame).map(|idle| IdleShown {
+            idle,
+            lift_px: lift_px(idle, &self.draw, height),
+        });
+        Look { pose, idle }
+    }
+}
+
+/// How many whole pixels an idle motion moves the picture up: a shrug lifts the head by
+/// `sin(π·phase) × shrug_lift × height`, rounded, exactly as `Drawer::draw_into` does (checked
+/// against its output by the tests); a glance lifts nothing.
+fn lift_px(idle: Idle, options: &DrawOptions, height: u32) -> u32 {
+    match idle.kind {
+        IdleKind::Shrug => {
+            let lift =
+                (std::f32::consts::PI * idle.phase).sin() * options.shrug_lift * height as f32;
+            // As in the renderer: a negative or NaN lift (a negative option), or one of the
+            // whole height, moves nothing.
+            let px = lift.round().max(0.0) as u32;
+            if px >= height {
+                0
+            } else {
+                px
+            }
+        }
+        IdleKind::GlanceLeft | IdleKind::GlanceRight => 0,
+    }
+}
+
+/// The name of an idle motion in the messages.
+fn idle_name(kind: IdleKind) -> &'static str {
+    match kind {
+        IdleKind::GlanceLeft => "glance_left",
+        IdleKind::GlanceRight => "glance_right",
+        IdleKind::Shrug => "shrug",
+    }
+}
+
+/// Milliseconds, rounded to the microsecond.
+fn ms(d: f64) -> f64 {
+    (d * 1000.0).round() / 1000.0
+}
+
 /// The JSON message of one frame.
-fn frame_message(frame: &Frame, fps: f64, due: Duration, now: Duration) -> String {
+fn frame_message(frame: &Frame, fps: f64, due: Duration, now: Duration, look: &Look) -> String {
     let due_ms = due.as_secs_f64() * 1000.0;
-    let delay_ms = due_ms - now.as_secs_f64() * 1000.0;
+    let lead_ms = due_ms - now.as_secs_f64() * 1000.0;
+    let idle = look.idle.map(|shown| {
+        serde_json::json!({
+            "kind": idle_name(shown.idle.kind),
+            "phase": (f64::from(shown.idle.phase) * 1e4).round() / 1e4,
+            "lift_px": shown.lift_px,
+        })
+    });
     serde_json::json!({
         "frame": frame.index,
         "from": frame.from.get(),
@@ -128,9 +265,21 @@ fn frame_message(frame: &Frame, fps: f64, due: Duration, now: Duration) -> Strin
         "offset": frame.offset,
         "eyes": frame.eyes.name(),
         "emotion": frame.emotion.map(|e| e.name()),
+        "pose": look.pose,
+        "idle": idle,
         "time": frame.time(fps),
-        "due_ms": (due_ms * 1000.0).round() / 1000.0,
-        "delay_ms": (delay_ms * 1000.0).round() / 1000.0,
+        "due_ms": ms(due_ms),
+        "lead_ms": ms(lead_ms),
+    })
+    .to_string()
+}
+
+/// The JSON hello a page gets when it connects.
+fn hello_message(now: Duration, fps: f64, delay: Option<Duration>) -> String {
+    serde_json::json!({
+        "sync": now.as_secs_f64() * 1000.0,
+        "fps": fps,
+        "delay_d_ms": delay.map(|d| ms(d.as_secs_f64() * 1000.0)),
     })
     .to_string()
 }
@@ -179,6 +328,17 @@ impl ViewServer {
     /// Frames lost: pushed while no page was connected, or dropped for a page too far behind.
     pub fn dropped(&self) -> u64 {
         self.shared.dropped.load(Ordering::Relaxed)
+    }
+
+    /// The delay D stated in the configuration ([`ViewConfig::with_delay`]), shown on the page.
+    pub fn delay(&self) -> Option<Duration> {
+        self.shared.delay
+    }
+
+    /// The idle motion the page is told to draw for a frame, if any
+    /// ([`xsheet_render::Drawer::idle_at`] with this view's avatar, fps and draw options).
+    pub fn idle_at(&self, frame: &Frame) -> Option<IdleShown> {
+        self.shared.look(frame).idle
     }
 
     /// The number of pages connected to `/ws`.
@@ -299,6 +459,9 @@ pub fn serve(config: ViewConfig) -> Result<ViewServer, Error> {
     let shared = Arc::new(Shared {
         start: Instant::now(),
         fps: config.fps,
+        delay: config.delay,
+        avatar: config.avatar.clone(),
+        draw: config.draw,
         tx,
         last_sent: AtomicI64::new(-1),
         sent: Mutex::new(Vec::new()),
@@ -413,8 +576,7 @@ async fn stream(app: Arc<App>, mut socket: WebSocket) {
     let shared = &app.shared;
     let mut rx = shared.tx.subscribe();
     let mut stop = app.stop.clone();
-    let now_ms = shared.start.elapsed().as_secs_f64() * 1000.0;
-    let hello = serde_json::json!({ "sync": now_ms, "fps": shared.fps }).to_string();
+    let hello = hello_message(shared.start.elapsed(), shared.fps, shared.delay);
     if socket.send(Message::Text(hello.into())).await.is_err() {
         return;
     }
@@ -446,8 +608,9 @@ async fn stream(app: Arc<App>, mut socket: WebSocket) {
 }
 
 /// Pushes every frame of `animation` at real-time pace: frame `i` at `start + i / fps` (absolute
-/// deadlines, so sleeping late never adds up), to be drawn `delay` after it is pushed. Blocks
-/// until the last frame is pushed; returns how many frames reached at least one page.
+/// deadlines, so sleeping late never adds up), to be drawn `delay` after it is pushed (the
+/// frames' `lead_ms`; the pipeline's delay D is [`ViewConfig::delay`]). Blocks until the last
+/// frame is pushed; returns how many frames reached at least one page.
 pub fn play_paced(animation: &Animation, sender: &FrameSender, delay: Duration) -> usize {
     let start = Instant::now();
     let base = sender.now();
@@ -487,11 +650,16 @@ mod tests {
             eyes: Eyes::Half,
             emotion: Some(Emotion::Love),
         };
+        let look = Look {
+            pose: "love",
+            idle: None,
+        };
         let text = frame_message(
             &frame,
             24.0,
             Duration::from_millis(600),
             Duration::from_millis(500),
+            &look,
         );
         let v: serde_json::Value = serde_json::from_str(&text).expect("json");
         assert_eq!(v["frame"], 12);
@@ -500,8 +668,71 @@ mod tests {
         assert_eq!(v["offset"], 3);
         assert_eq!(v["eyes"], "half");
         assert_eq!(v["emotion"], "love");
+        assert_eq!(v["pose"], "love");
+        assert!(v["idle"].is_null());
         assert_eq!(v["time"], 0.5);
         assert_eq!(v["due_ms"], 600.0);
-        assert_eq!(v["delay_ms"], 100.0);
+        assert_eq!(v["lead_ms"], 100.0);
+        assert!(
+            v.get("delay_ms").is_none(),
+            "the lead is not called a delay"
+        );
+
+        let look = Look {
+            pose: "shrug",
+            idle: Some(IdleShown {
+                idle: Idle {
+                    kind: IdleKind::Shrug,
+                    phase: 0.5,
+                },
+                lift_px: 8,
+            }),
+        };
+        let text = frame_message(&frame, 24.0, Duration::ZERO, Duration::ZERO, &look);
+        let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+        assert_eq!(
+            v["idle"],
+            serde_json::json!({"kind": "shrug", "phase": 0.5, "lift_px": 8})
+        );
+    }
+
+    #[test]
+    fn the_hello_carries_the_delay_d() {
+        let text = hello_message(
+            Duration::from_millis(1500),
+            30.0,
+            Some(Duration::from_millis(150)),
+        );
+        let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+        assert_eq!(v["sync"], 1500.0);
+        assert_eq!(v["fps"], 30.0);
+        assert_eq!(v["delay_d_ms"], 150.0);
+        let text = hello_message(Duration::ZERO, 30.0, None);
+        let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+        assert!(v["delay_d_ms"].is_null(), "{v}");
+    }
+
+    #[test]
+    fn a_shrug_lifts_like_the_renderer_and_a_glance_not_at_all() {
+        let shrug = |phase| Idle {
+            kind: IdleKind::Shrug,
+            phase,
+        };
+        let options = DrawOptions::default();
+        assert_eq!(lift_px(shrug(0.0), &options, 256), 0);
+        // sin(π/2) × 0.03 × 256 = 7.68.
+        assert_eq!(lift_px(shrug(0.5), &options, 256), 8);
+        let glance = Idle {
+            kind: IdleKind::GlanceLeft,
+            phase: 0.5,
+        };
+        assert_eq!(lift_px(glance, &options, 256), 0);
+        let odd = |shrug_lift| DrawOptions {
+            idle: true,
+            shrug_lift,
+        };
+        assert_eq!(lift_px(shrug(0.5), &odd(-1.0), 256), 0);
+        assert_eq!(lift_px(shrug(0.5), &odd(f32::NAN), 256), 0);
+        assert_eq!(lift_px(shrug(0.5), &odd(2.0), 256), 0);
     }
 }

@@ -1,6 +1,7 @@
 //! The live view in a real headless Chromium, driven over the Chrome DevTools Protocol: the page
 //! loads the default avatar, a fixture plays at real-time pace, and the page must keep up, draw
-//! every frame and none late, and its canvas must change.
+//! every frame and none late, and its canvas must change. It must show the delay D it was given,
+//! and draw the idle motions the server sends, to the pixel as the offline renderer does.
 //!
 //! Skipped, with a message, when no `chromium` is installed (`XSHEET_CHROMIUM` names another).
 
@@ -12,7 +13,9 @@ use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
 use xsheet_avatar::Avatar;
-use xsheet_view::{play_paced, serve, ViewConfig};
+use xsheet_core::{Eyes, Frame, Key, Phone};
+use xsheet_render::{DrawOptions, Drawer, IdleKind};
+use xsheet_view::{play_paced, serve, FrameSender, ViewConfig, ViewServer};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -150,6 +153,25 @@ impl Cdp {
         serde_json::from_str(&text).unwrap_or(Value::Null)
     }
 
+    /// A JavaScript expression's value, as JSON.
+    fn eval(&mut self, expression: &str) -> Value {
+        let r = self.call(
+            "Runtime.evaluate",
+            json!({ "expression": expression, "returnByValue": true }),
+        );
+        r["result"]["value"].clone()
+    }
+
+    /// The canvas's pixels, read back as PNG.
+    fn canvas(&mut self) -> image::RgbaImage {
+        let url = self.eval("document.getElementById('view').toDataURL('image/png')");
+        let url = url.as_str().expect("a data URL");
+        let data = url.split_once(',').map_or("", |(_, d)| d);
+        image::load_from_memory(&base64(data))
+            .expect("decode canvas")
+            .to_rgba8()
+    }
+
     fn screenshot(&mut self, path: &Path) -> image::RgbaImage {
         let r = self.call("Page.captureScreenshot", json!({ "format": "png" }));
         let bytes = base64(r["data"].as_str().expect("screenshot data"));
@@ -190,6 +212,77 @@ fn num(v: &Value, field: &str) -> i64 {
     v[field].as_i64().unwrap_or(-1)
 }
 
+/// A pause frame, eyes open, no emotion: the avatar at rest, where idle motions show.
+fn rest(index: u32) -> Frame {
+    let k = Key::new(1).expect("key");
+    Frame {
+        index,
+        from: k,
+        to: k,
+        offset: 0,
+        phone: Phone::Pau,
+        phone_index: 0,
+        eyes: Eyes::Open,
+        emotion: None,
+    }
+}
+
+fn idle_name(kind: IdleKind) -> &'static str {
+    match kind {
+        IdleKind::GlanceLeft => "glance_left",
+        IdleKind::GlanceRight => "glance_right",
+        IdleKind::Shrug => "shrug",
+    }
+}
+
+/// The largest difference of any channel of any pixel.
+fn max_diff(a: &image::RgbaImage, b: &image::RgbaImage) -> u8 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    a.as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| x.abs_diff(*y))
+        .max()
+        .unwrap_or(0)
+}
+
+/// Pushes one frame due now, waits until the page has drawn it, and returns the page's state.
+fn show(cdp: &mut Cdp, sender: &FrameSender, frame: Frame) -> Value {
+    sender.push(frame, sender.now());
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        let s = cdp.view_state();
+        if num(&s, "lastDrawnFrame") == i64::from(frame.index) {
+            return s;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "frame {} never drawn: {s}",
+            frame.index
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// A frame at rest in the first idle motion `kind` from frame `from` on: the one with the highest
+/// lift (for a shrug, its top), else the motion's first frame.
+fn find_idle(server: &ViewServer, from: u32, kind: IdleKind) -> Frame {
+    let mut best: Option<(u32, Frame)> = None;
+    for i in from..from + 30 * 120 {
+        let f = rest(i);
+        let Some(shown) = server.idle_at(&f).filter(|s| s.idle.kind == kind) else {
+            if best.is_some() {
+                break;
+            }
+            continue;
+        };
+        if best.is_none_or(|(lift, _)| shown.lift_px > lift) {
+            best = Some((shown.lift_px, f));
+        }
+    }
+    best.map(|(_, f)| f).expect("an idle motion of that kind")
+}
+
 #[test]
 fn base64_decodes() {
     assert_eq!(base64("aGVsbG8="), b"hello");
@@ -211,13 +304,40 @@ fn the_page_keeps_up_in_headless_chromium() {
     )
     .expect("love.segs")
     .cuts;
+    let mut cuts = cuts;
+    // The closing pause held to 4.5 s, for idle motions.
+    if let Some(last) = cuts.phones.last_mut() {
+        last.end = last.end.max(4.5);
+    }
     let config = xsheet_rules::Config::default();
     let animation = xsheet_rules::animate(&cuts, &config).expect("animate");
     let n = animation.frames.len();
     let fps = animation.fps;
+    // The push lead of play_paced; D, the pipeline's delay, is stated apart.
     let delay = Duration::from_millis(100);
+    let delay_d = Duration::from_millis(150);
+    let avatar = Arc::new(avatar);
 
-    let server = serve(ViewConfig::new(Arc::new(avatar), fps)).expect("serve");
+    let server = serve(ViewConfig::new(avatar.clone(), fps).with_delay(delay_d)).expect("serve");
+    let drawer = Drawer::new(&avatar, fps, DrawOptions::default());
+    let idle_sent: Vec<(u32, &'static str, u32)> = animation
+        .frames
+        .iter()
+        .filter_map(|f| {
+            server
+                .idle_at(f)
+                .map(|s| (f.index, idle_name(s.idle.kind), s.lift_px))
+        })
+        .collect();
+    assert!(!idle_sent.is_empty(), "no idle motion in the animation");
+    // The middle of the speech, for a screenshot while talking.
+    let speech: Vec<i64> = animation
+        .frames
+        .iter()
+        .filter(|f| !f.phone.is_pause())
+        .map(|f| i64::from(f.index))
+        .collect();
+    let speech_mid = speech[speech.len() / 2];
     let tmp = std::env::temp_dir().join(format!(
         "xsheet-view-test-{}-{}",
         std::process::id(),
@@ -256,6 +376,11 @@ fn the_page_keeps_up_in_headless_chromium() {
         std::thread::sleep(Duration::from_millis(50));
     }
     let shot_start = cdp.screenshot(&tmp.join("start.png"));
+    // D is shown as soon as the page is connected.
+    let s = cdp.view_state();
+    assert_eq!(s["delayDMs"].as_f64(), Some(150.0), "{s}");
+    let shown_d = cdp.eval("document.getElementById('s-d').textContent");
+    assert_eq!(shown_d, json!("150 ms"));
 
     let sender = server.sender();
     let frames = animation.clone();
@@ -264,6 +389,7 @@ fn the_page_keeps_up_in_headless_chromium() {
     let delay_frames = (delay.as_secs_f64() * fps).ceil() as i64;
     let (mut max_lag, mut max_raw_lag, mut samples) = (0i64, 0i64, 0usize);
     let mut shot_mid = None;
+    let mut shot_idle = None;
     while !player.is_finished() {
         let now = clock.now();
         // The last frame due by now: pushed at least `delay` ago.
@@ -280,8 +406,12 @@ fn the_page_keeps_up_in_headless_chromium() {
         max_lag = max_lag.max(due - drawn);
         max_raw_lag = max_raw_lag.max(sent - drawn);
         samples += 1;
-        if shot_mid.is_none() && drawn >= (n / 2) as i64 {
+        if shot_mid.is_none() && drawn >= speech_mid {
             shot_mid = Some((drawn, cdp.screenshot(&tmp.join("mid.png"))));
+        }
+        if shot_idle.is_none() && s["lastIdle"]["frame"].as_i64() == Some(drawn) {
+            cdp.screenshot(&tmp.join("idle-live.png"));
+            shot_idle = Some(s["lastIdle"].clone());
         }
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -308,11 +438,106 @@ fn the_page_keeps_up_in_headless_chromium() {
     assert_eq!(server.dropped(), 0);
     let (mid_frame, shot_mid) = shot_mid.expect("a screenshot mid-stream");
     assert_eq!(shot_mid.dimensions(), shot_start.dimensions());
-    let changed = shot_mid
-        .pixels()
-        .zip(shot_start.pixels())
-        .filter(|(a, b)| a != b)
+    // Only the canvas counts (the numbers under it change anyway).
+    let rect = cdp.eval(
+        "(() => { const r = document.getElementById('view').getBoundingClientRect(); \
+         return [r.left, r.top, r.width, r.height]; })()",
+    );
+    let side = |i: usize| rect[i].as_f64().unwrap_or(0.0).round() as u32;
+    let (x0, y0, w, h) = (side(0), side(1), side(2), side(3));
+    assert!(w > 0 && h > 0, "no canvas on the page: {rect}");
+    let changed = (y0..y0 + h)
+        .flat_map(|y| (x0..x0 + w).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            x < shot_mid.width()
+                && y < shot_mid.height()
+                && shot_mid.get_pixel(x, y) != shot_start.get_pixel(x, y)
+        })
         .count();
     println!("mid-stream screenshot (frame {mid_frame}): {changed} pixels differ from the start");
     assert!(changed > 100, "the canvas did not change");
+
+    // Every idle motion the server sent was drawn; the last one as it was sent.
+    println!(
+        "idle frames sent {}, drawn {}; last drawn {}; screenshot mid-idle {:?}",
+        idle_sent.len(),
+        end["idleDrawn"],
+        end["lastIdle"],
+        shot_idle
+    );
+    assert_eq!(num(&end, "idleDrawn"), idle_sent.len() as i64, "{end}");
+    let (last, kind, lift) = idle_sent[idle_sent.len() - 1];
+    assert_eq!(end["lastIdle"]["frame"], json!(last), "{end}");
+    assert_eq!(end["lastIdle"]["kind"], json!(kind), "{end}");
+    assert_eq!(end["lastIdle"]["liftPx"], json!(lift), "{end}");
+    assert_eq!(end["delayDMs"].as_f64(), Some(150.0), "{end}");
+
+    // A full shrug, a glance and a talking frame, one at a time: the canvas must be what the
+    // offline renderer draws for the same frame (within the browser's alpha rounding).
+    let sender = server.sender();
+    let after = n as u32 + 30;
+    let shrug = find_idle(&server, after, IdleKind::Shrug);
+    let glance = find_idle(&server, after, IdleKind::GlanceLeft);
+    let talking = animation
+        .frames
+        .iter()
+        .copied()
+        .filter(|f| !f.phone.is_pause() && f.emotion.is_none() && f.eyes == Eyes::Open)
+        .max_by_key(|f| (f.from.get() != 1) as u8 + (f.to.get() != 1) as u8)
+        .expect("a talking frame");
+    for (name, frame) in [("shrug", shrug), ("glance", glance), ("talking", talking)] {
+        let s = show(&mut cdp, &sender, frame);
+        let want = server.idle_at(&frame);
+        match want {
+            Some(w) => {
+                assert_eq!(s["lastIdle"]["frame"], json!(frame.index), "{name}: {s}");
+                assert_eq!(
+                    s["lastIdle"]["kind"],
+                    json!(idle_name(w.idle.kind)),
+                    "{name}: {s}"
+                );
+                assert_eq!(s["lastIdle"]["liftPx"], json!(w.lift_px), "{name}: {s}");
+            }
+            None => assert_ne!(s["lastIdle"]["frame"], json!(frame.index), "{name}: {s}"),
+        }
+        assert_eq!(
+            s["lastPose"],
+            json!(drawer.pose(&frame).name()),
+            "{name}: {s}"
+        );
+        let canvas = cdp.canvas();
+        let rendered = drawer.draw(&frame);
+        let diff = max_diff(&canvas, &rendered);
+        let shot = tmp.join(format!("{name}.png"));
+        cdp.screenshot(&shot);
+        canvas
+            .save(tmp.join(format!("{name}-canvas.png")))
+            .expect("save canvas");
+        println!(
+            "{name}: frame {} ({:?}), pose {}, canvas vs renderer max channel difference {diff}, screenshot {}",
+            frame.index,
+            want,
+            s["lastPose"],
+            shot.display()
+        );
+        assert!(
+            diff <= 2,
+            "{name}: the page drew frame {} unlike the renderer (by {diff})",
+            frame.index
+        );
+    }
+    // Drawn the other way: the shrug is not its unlifted self.
+    let unlifted = Drawer::new(
+        &avatar,
+        fps,
+        DrawOptions {
+            shrug_lift: 0.0,
+            ..DrawOptions::default()
+        },
+    )
+    .draw(&shrug);
+    assert!(
+        max_diff(&drawer.draw(&shrug), &unlifted) > 50,
+        "the shrug lifts nothing"
+    );
 }

@@ -7,7 +7,9 @@ use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
 use serde_json::Value;
-use xsheet_avatar::Avatar;
+use xsheet_avatar::{raster, Avatar, Pose};
+use xsheet_core::{Animation, Emotion, Eyes, Frame, Key, Phone};
+use xsheet_render::{DrawOptions, Drawer, IdleKind};
 use xsheet_view::{play_paced, serve, ViewConfig, ViewServer};
 
 /// The default avatar, loaded once for every test here.
@@ -71,6 +73,37 @@ fn server() -> ViewServer {
     serve(ViewConfig::new(avatar(), 30.0)).expect("serve")
 }
 
+/// "I love you" (fixtures/love.segs), its closing pause held until `until` seconds.
+fn love(until: f64) -> Animation {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut cuts = xsheet_cuts::read_file(
+        &root.join("fixtures/love.segs"),
+        None,
+        &xsheet_cuts::ReadOptions::default(),
+    )
+    .expect("love.segs")
+    .cuts;
+    if let Some(last) = cuts.phones.last_mut() {
+        last.end = last.end.max(until);
+    }
+    xsheet_rules::animate(&cuts, &xsheet_rules::Config::default()).expect("animate")
+}
+
+/// A pause frame, eyes open, no emotion: the avatar at rest, where idle motions show.
+fn rest(index: u32) -> Frame {
+    let k = Key::new(1).expect("key");
+    Frame {
+        index,
+        from: k,
+        to: k,
+        offset: 0,
+        phone: Phone::Pau,
+        phone_index: 0,
+        eyes: Eyes::Open,
+        emotion: None,
+    }
+}
+
 #[test]
 fn serves_the_page_the_avatar_and_every_picture() {
     let server = server();
@@ -122,19 +155,15 @@ fn the_websocket_pushes_every_frame_paced() {
     let first = ws.read().expect("sync");
     let sync: Value = serde_json::from_str(first.to_text().expect("text")).expect("json");
     assert!(sync["sync"].as_f64().is_some(), "{sync}");
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let cuts = xsheet_cuts::read_file(
-        &root.join("fixtures/love.segs"),
-        None,
-        &xsheet_cuts::ReadOptions::default(),
-    )
-    .expect("love.segs")
-    .cuts;
-    let animation =
-        xsheet_rules::animate(&cuts, &xsheet_rules::Config::default()).expect("animate");
+    assert!(sync["delay_d_ms"].is_null(), "no D stated: {sync}");
+    // Long enough for idle motions on the closing pause.
+    let animation = love(4.5);
+    let avatar = avatar();
+    let drawer = Drawer::new(&avatar, animation.fps, DrawOptions::default());
     let sender = server.sender();
     let delivered = play_paced(&animation, &sender, Duration::from_millis(50));
     assert_eq!(delivered, animation.frames.len());
+    let mut idle_frames = 0;
     for frame in &animation.frames {
         let msg = ws.read().expect("frame");
         let v: Value = serde_json::from_str(msg.to_text().expect("text")).expect("json");
@@ -144,9 +173,31 @@ fn the_websocket_pushes_every_frame_paced() {
         assert_eq!(v["offset"], frame.offset);
         assert_eq!(v["eyes"], frame.eyes.name());
         assert_eq!(v["emotion"].as_str(), frame.emotion.map(|e| e.name()));
-        let delay = v["delay_ms"].as_f64().expect("delay");
-        assert!((delay - 50.0).abs() < 5.0, "delay {delay}");
+        let lead = v["lead_ms"].as_f64().expect("lead");
+        assert!((lead - 50.0).abs() < 5.0, "lead {lead}");
+        // The pose and the idle motion are the offline renderer's.
+        assert_eq!(
+            v["pose"],
+            drawer.pose(frame).name(),
+            "frame {}",
+            frame.index
+        );
+        match drawer.idle_at(frame) {
+            None => assert!(v["idle"].is_null(), "{v}"),
+            Some(idle) => {
+                let phase = v["idle"]["phase"].as_f64().expect("phase");
+                assert!((phase - f64::from(idle.phase)).abs() < 1e-3, "{v}");
+                let kind = match idle.kind {
+                    IdleKind::GlanceLeft => "glance_left",
+                    IdleKind::GlanceRight => "glance_right",
+                    IdleKind::Shrug => "shrug",
+                };
+                assert_eq!(v["idle"]["kind"], kind, "{v}");
+                idle_frames += 1;
+            }
+        }
     }
+    assert!(idle_frames > 0, "no idle motion in the closing pause");
     assert_eq!(server.last_sent(), Some(animation.frames.len() as u32 - 1));
     // Absolute deadlines: frame i went out at i/fps after the first, within a few ms.
     let times = server.sent_times();
@@ -177,4 +228,85 @@ fn stopping_closes_open_websockets() {
         .recv_timeout(Duration::from_secs(10))
         .expect("the server stopped with a page connected");
     drop(ws);
+}
+
+#[test]
+fn the_hello_states_the_delay_d() {
+    let mut config = ViewConfig::new(avatar(), 30.0).with_delay(Duration::from_millis(150));
+    assert_eq!(config.delay, Some(Duration::from_millis(150)));
+    config.draw.idle = false;
+    let server = serve(config).expect("serve");
+    assert_eq!(server.delay(), Some(Duration::from_millis(150)));
+    // Idle motions off in the options: none is sent.
+    assert!((0..30 * 60).all(|i| server.idle_at(&rest(i)).is_none()));
+    let url = format!("ws://{}/ws", server.addr());
+    let (mut ws, _) = tungstenite::connect(url.as_str()).expect("ws");
+    let hello: Value =
+        serde_json::from_str(ws.read().expect("hello").to_text().expect("text")).expect("json");
+    assert_eq!(hello["delay_d_ms"], 150.0, "{hello}");
+    assert_eq!(hello["fps"], 30.0, "{hello}");
+}
+
+/// Moves `img` up by `dy` rows, the bottom row repeated: what the renderer does for a shrug.
+fn lifted(img: &image::RgbaImage, dy: u32) -> image::RgbaImage {
+    let (w, h) = img.dimensions();
+    image::RgbaImage::from_fn(w, h, |x, y| *img.get_pixel(x, (y + dy).min(h - 1)))
+}
+
+#[test]
+fn idle_motions_are_the_renderers_to_the_pixel() {
+    let avatar = avatar();
+    let fps = 30.0;
+    let server = server();
+    let drawer = Drawer::new(&avatar, fps, DrawOptions::default());
+    let (mut shrugs, mut glances) = (0, 0);
+    // One drawing per distinct look (kind and lift), to keep the test quick.
+    let mut compared = std::collections::HashSet::new();
+    for index in 0..30 * 60 {
+        let frame = rest(index);
+        let shown = server.idle_at(&frame);
+        assert_eq!(
+            shown.map(|s| s.idle),
+            drawer.idle_at(&frame),
+            "frame {index}"
+        );
+        let Some(shown) = shown else { continue };
+        let pose = match shown.idle.kind {
+            IdleKind::Shrug => {
+                shrugs += 1;
+                assert!(shown.lift_px <= 8, "{shown:?}");
+                Pose::Emotion(Emotion::Shrug)
+            }
+            IdleKind::GlanceLeft => {
+                glances += 1;
+                assert_eq!(shown.lift_px, 0);
+                Pose::GlanceLeft
+            }
+            IdleKind::GlanceRight => {
+                glances += 1;
+                assert_eq!(shown.lift_px, 0);
+                Pose::GlanceRight
+            }
+        };
+        if !compared.insert((pose.name(), shown.lift_px)) {
+            continue;
+        }
+        // The mouth, the layer the pose names, lifted by what the page is told.
+        let rendered = drawer.draw(&frame);
+        let mut expected = avatar.image(frame.image()).clone();
+        raster::over(&mut expected, avatar.pose(pose).expect("pose"));
+        let expected = lifted(&expected, shown.lift_px);
+        assert!(
+            rendered == expected,
+            "frame {index}: {shown:?} is not drawn as the renderer draws it"
+        );
+    }
+    assert!(
+        shrugs > 0 && glances > 0,
+        "{shrugs} shrugs, {glances} glances"
+    );
+    assert!(
+        compared.iter().any(|(_, lift)| *lift >= 7),
+        "no full shrug compared: {compared:?}"
+    );
 }
