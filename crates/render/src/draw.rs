@@ -28,6 +28,27 @@ pub struct Idle {
     pub phase: f32,
 }
 
+impl Idle {
+    /// How many whole pixels this motion moves a picture `height` high up: a shrug lifts the
+    /// head by `sin(π·phase) × options.shrug_lift × height`, rounded; a glance lifts nothing, nor
+    /// does a negative or NaN lift or one of the whole height.
+    pub fn lift_px(&self, options: &DrawOptions, height: u32) -> u32 {
+        match self.kind {
+            IdleKind::Shrug => {
+                let lift =
+                    (std::f32::consts::PI * self.phase).sin() * options.shrug_lift * height as f32;
+                let px = lift.round().max(0.0) as u32;
+                if px >= height {
+                    0
+                } else {
+                    px
+                }
+            }
+            IdleKind::GlanceLeft | IdleKind::GlanceRight => 0,
+        }
+    }
+}
+
 /// The length of one idle slot, in seconds: each slot holds at most one idle motion.
 pub const IDLE_SLOT: f64 = 3.0;
 
@@ -175,15 +196,8 @@ impl<'a> Drawer<'a> {
         {
             raster::over(out, layer);
         }
-        if let Some(Idle {
-            kind: IdleKind::Shrug,
-            phase,
-        }) = self.idle_at(frame)
-        {
-            let lift = (std::f32::consts::PI * phase).sin()
-                * self.options.shrug_lift
-                * out.height() as f32;
-            lift_up(out, lift.round() as u32);
+        if let Some(idle) = self.idle_at(frame) {
+            lift_up(out, idle.lift_px(&self.options, out.height()));
         }
     }
 
@@ -249,5 +263,29 @@ mod tests {
         lift_up(&mut img, 1);
         let col: Vec<u8> = (0..4).map(|y| img.get_pixel(0, y)[0]).collect();
         assert_eq!(col, [1, 2, 3, 3]);
+    }
+
+    #[test]
+    fn a_shrug_lifts_the_head_and_a_glance_not_at_all() {
+        let shrug = |phase| Idle {
+            kind: IdleKind::Shrug,
+            phase,
+        };
+        let options = DrawOptions::default();
+        assert_eq!(shrug(0.0).lift_px(&options, 256), 0);
+        // sin(π/2) × 0.03 × 256 = 7.68.
+        assert_eq!(shrug(0.5).lift_px(&options, 256), 8);
+        let glance = Idle {
+            kind: IdleKind::GlanceLeft,
+            phase: 0.5,
+        };
+        assert_eq!(glance.lift_px(&options, 256), 0);
+        let odd = |shrug_lift| DrawOptions {
+            idle: true,
+            shrug_lift,
+        };
+        assert_eq!(shrug(0.5).lift_px(&odd(-1.0), 256), 0);
+        assert_eq!(shrug(0.5).lift_px(&odd(f32::NAN), 256), 0);
+        assert_eq!(shrug(0.5).lift_px(&odd(2.0), 256), 0);
     }
 }

@@ -206,30 +206,9 @@ impl Shared {
         let (_, height) = self.avatar.size();
         let idle = drawer.idle_at(frame).map(|idle| IdleShown {
             idle,
-            lift_px: lift_px(idle, &self.draw, height),
+            lift_px: idle.lift_px(&self.draw, height),
         });
         Look { pose, idle }
-    }
-}
-
-/// How many whole pixels an idle motion moves the picture up: a shrug lifts the head by
-/// `sin(π·phase) × shrug_lift × height`, rounded, exactly as `Drawer::draw_into` does (checked
-/// against its output by the tests); a glance lifts nothing.
-fn lift_px(idle: Idle, options: &DrawOptions, height: u32) -> u32 {
-    match idle.kind {
-        IdleKind::Shrug => {
-            let lift =
-                (std::f32::consts::PI * idle.phase).sin() * options.shrug_lift * height as f32;
-            // As in the renderer: a negative or NaN lift (a negative option), or one of the
-            // whole height, moves nothing.
-            let px = lift.round().max(0.0) as u32;
-            if px >= height {
-                0
-            } else {
-                px
-            }
-        }
-        IdleKind::GlanceLeft | IdleKind::GlanceRight => 0,
     }
 }
 
@@ -710,29 +689,5 @@ mod tests {
         let text = hello_message(Duration::ZERO, 30.0, None);
         let v: serde_json::Value = serde_json::from_str(&text).expect("json");
         assert!(v["delay_d_ms"].is_null(), "{v}");
-    }
-
-    #[test]
-    fn a_shrug_lifts_like_the_renderer_and_a_glance_not_at_all() {
-        let shrug = |phase| Idle {
-            kind: IdleKind::Shrug,
-            phase,
-        };
-        let options = DrawOptions::default();
-        assert_eq!(lift_px(shrug(0.0), &options, 256), 0);
-        // sin(π/2) × 0.03 × 256 = 7.68.
-        assert_eq!(lift_px(shrug(0.5), &options, 256), 8);
-        let glance = Idle {
-            kind: IdleKind::GlanceLeft,
-            phase: 0.5,
-        };
-        assert_eq!(lift_px(glance, &options, 256), 0);
-        let odd = |shrug_lift| DrawOptions {
-            idle: true,
-            shrug_lift,
-        };
-        assert_eq!(lift_px(shrug(0.5), &odd(-1.0), 256), 0);
-        assert_eq!(lift_px(shrug(0.5), &odd(f32::NAN), 256), 0);
-        assert_eq!(lift_px(shrug(0.5), &odd(2.0), 256), 0);
     }
 }
