@@ -17,6 +17,10 @@ pub enum Mapped {
     /// A TIMIT stop closure. It joins the stop or affricate that follows it (the lips or tongue
     /// are already closed), and stands for its own stop when none follows.
     Closure(Phone),
+    /// TIMIT's glottal stop `q`. The glottis closes, not the mouth, which keeps the shape of the
+    /// vowel beside it: `q` joins the vowel right after it, else the vowel right before it, and is
+    /// a pause only with no vowel on either side (METHOD.md 2: "`pau` (or the neighbouring vowel)").
+    Glottal,
 }
 
 /// Rows of one alphabet's table.
@@ -47,7 +51,7 @@ const TIMIT: Table = &[
     ("tcl", Mapped::Closure(T)),
     ("kcl", Mapped::Closure(K)),
     ("dx", p(&[D])),
-    ("q", p(&[Pau])),
+    ("q", Mapped::Glottal),
     ("jh", p(&[Jh])),
     ("ch", p(&[Ch])),
     ("s", p(&[S])),
@@ -470,6 +474,8 @@ pub fn transcribe(alphabet: Alphabet, text: &str) -> Result<Vec<Vec<Phone>>, Err
             match mapped {
                 Mapped::Phones(ps) => phones.extend_from_slice(ps),
                 Mapped::Closure(p) => phones.push(p),
+                // Untimed, a glottal stop is nothing the mouth shows.
+                Mapped::Glottal => {}
             }
             i += len;
         }
@@ -566,6 +572,8 @@ pub fn detect(spans: &[LabelSpan]) -> Alphabet {
 /// - A label that stands for several phones splits its time equally between them.
 /// - A TIMIT closure joins the stop or affricate right after it: the joined phone starts where
 ///   the closure starts. A closure with no such stop after it stands for its own stop.
+/// - A TIMIT glottal stop joins the vowel right after it in the same way, else the vowel right
+///   before it takes its time; with no vowel beside it, it is a pause.
 /// - Unknown labels fail with the label and its line, or with `lenient`, are mapped with a warning.
 pub fn convert(spans: &[LabelSpan], options: MapOptions) -> Result<Mapping, Error> {
     let alphabet = options.alphabet.unwrap_or_else(|| detect(spans));
@@ -575,6 +583,7 @@ pub fn convert(spans: &[LabelSpan], options: MapOptions) -> Result<Mapping, Erro
         warnings: Vec::new(),
     };
     let mut pending_closure: Option<(Phone, f64, f64, usize)> = None;
+    let mut pending_glottal: Option<(f64, f64, usize)> = None;
     for span in spans {
         let mapped = match lookup(alphabet, &span.label) {
             Some(m) => m,
@@ -603,6 +612,15 @@ pub fn convert(spans: &[LabelSpan], options: MapOptions) -> Result<Mapping, Erro
             }
         };
         let mut start = span.start;
+        if let Some((g_start, g_end, g_line)) = pending_glottal.take() {
+            let joins = matches!(mapped, Mapped::Phones([next]) if next.is_vowel())
+                && (span.start - g_end).abs() <= TIME_EPSILON;
+            if joins {
+                start = g_start;
+            } else {
+                glottal_alone(&mut out.phones, g_start, g_end, g_line);
+            }
+        }
         if let Some((own, c_start, c_end, c_line)) = pending_closure.take() {
             let joins = matches!(mapped, Mapped::Phones([next]) if next.is_stop_or_affricate())
                 && (span.start - c_end).abs() <= TIME_EPSILON;
@@ -617,6 +635,7 @@ pub fn convert(spans: &[LabelSpan], options: MapOptions) -> Result<Mapping, Erro
             Mapped::Closure(own) => {
                 pending_closure = Some((own, span.start, span.end, span.line));
             }
+            Mapped::Glottal => pending_glottal = Some((start, span.end, span.line)),
             Mapped::Phones(phones) => {
                 let n = phones.len() as f64;
                 let step = (span.end - start) / n;
@@ -636,7 +655,22 @@ pub fn convert(spans: &[LabelSpan], options: MapOptions) -> Result<Mapping, Erro
         out.phones
             .push((PhoneCut::new(own, c_start, c_end), c_line));
     }
+    if let Some((g_start, g_end, g_line)) = pending_glottal {
+        glottal_alone(&mut out.phones, g_start, g_end, g_line);
+    }
     Ok(out)
+}
+
+/// A glottal stop with no vowel after it: the vowel right before it takes its time, or it is a
+/// pause.
+fn glottal_alone(phones: &mut Vec<(PhoneCut, usize)>, start: f64, end: f64, line: usize) {
+    if let Some((last, _)) = phones.last_mut() {
+        if last.phone.is_vowel() && (last.end - start).abs() <= TIME_EPSILON {
+            last.end = end;
+            return;
+        }
+    }
+    phones.push((PhoneCut::new(Pau, start, end), line));
 }
 
 fn describe(mapped: Mapped) -> String {
@@ -647,6 +681,7 @@ fn describe(mapped: Mapped) -> String {
             .collect::<Vec<_>>()
             .join(" "),
         Mapped::Closure(p) => format!("the closure of {p}"),
+        Mapped::Glottal => "the vowel beside it".into(),
     }
 }
 
@@ -684,16 +719,34 @@ mod tests {
             },
         )
         .expect("maps");
-        assert_eq!(
-            phones(&m),
-            ["pau", "b", "ih", "jh", "t", "s", "pau", "ax", "pau"]
-        );
+        assert_eq!(phones(&m), ["pau", "b", "ih", "jh", "t", "s", "ax", "pau"]);
         // The closure's time goes to the stop it joins.
         let b = m.phones[1].0;
         assert!((b.start - 0.1).abs() < 1e-9 && (b.end - 0.3).abs() < 1e-9);
         // A closure with no stop after it stands for its own stop, over its own time.
         let t = m.phones[4].0;
         assert!((t.start - 0.6).abs() < 1e-9 && (t.end - 0.7).abs() < 1e-9);
+        // The glottal stop's time goes to the vowel after it.
+        let ax = m.phones[6].0;
+        assert!((ax.start - 0.8).abs() < 1e-9 && (ax.end - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_glottal_stop_keeps_the_vowel_beside_it() {
+        let timit = MapOptions {
+            alphabet: Some(Alphabet::Timit),
+            lenient: false,
+        };
+        let fold = |labels: &[&str]| convert(&spans(labels), timit).expect("maps");
+        // "that" with a glottal t: the vowel before it holds on.
+        let m = fold(&["dh", "ae", "q", "h#"]);
+        assert_eq!(phones(&m), ["dh", "ae", "pau"]);
+        assert!((m.phones[1].0.end - 0.3).abs() < 1e-9);
+        // Between consonants, or alone, it is a pause.
+        assert_eq!(phones(&fold(&["n", "q", "k"])), ["n", "pau", "k"]);
+        assert_eq!(phones(&fold(&["q"])), ["pau"]);
+        // Before a closure joined to its stop, it does not reach past the closure.
+        assert_eq!(phones(&fold(&["ae", "q", "kcl", "k"])), ["ae", "k"]);
     }
 
     #[test]

@@ -10,7 +10,7 @@
 //! Opening the corpus checks that every utterance has all four files; the files are read when asked
 //! for, through the project's readers: the phones through the TIMIT cut reader, which folds the 61
 //! labels into our ARPAbet set as METHOD.md section 2 says (closures join their stop, `dx` → `d`,
-//! `q`, `epi` and `h#` → `pau`, ...).
+//! `epi` and `h#` → `pau`, the glottal stop `q` → the vowel beside it or else `pau`, ...).
 
 use std::path::{Path, PathBuf};
 

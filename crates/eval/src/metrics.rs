@@ -46,7 +46,7 @@ pub enum Folding {
     /// Lee & Hon's `ax` → `ah`; `pau` is removed. TIMIT's own extra labels were already folded by
     /// the TIMIT reader (METHOD.md 2: closures join their stop, `dx` → `d`, `ix` → `ih`, `ux` →
     /// `uw`, `axr` → `er`, `el` → `l`, `em` → `m`, `en`/`nx` → `n`, `eng` → `ng`, `hv` → `hh`,
-    /// `ax-h` → `ax`, `q`/`epi`/`h#` → `pau`).
+    /// `ax-h` → `ax`, `epi`/`h#` → `pau`, `q` → the vowel beside it, else `pau`).
     #[default]
     Cmu39,
     /// Lee & Hon's folding in full on top of [`Folding::Cmu39`]: also `ao` → `aa` and `zh` → `sh`

@@ -107,9 +107,10 @@ fn hand_labels_against_themselves_score_perfectly() {
     assert_eq!(all.phones.errors(), 0);
     assert_eq!(all.phones.rate(), Some(0.0));
     // Counted independently from the raw .phn files: labels other than h#, pau, epi and q, less
-    // the closures that join the stop after them; and the changes of folded label.
+    // the closures that join the stop after them; and the changes of folded label (2658 when q
+    // is read as a pause; 2615 with q read as the vowel beside it, where it has one).
     assert_eq!(all.phones.reference, 2500);
-    assert_eq!(all.boundaries.reference, 2658);
+    assert_eq!(all.boundaries.reference, 2615);
     assert_eq!(all.boundaries.accuracy_20ms(), Some(1.0));
     assert_eq!(all.boundaries.accuracy_50ms(), Some(1.0));
     assert_eq!(all.keyframes.accuracy(), Some(1.0));
@@ -123,13 +124,20 @@ fn hand_labels_against_themselves_score_perfectly() {
     assert_eq!(json["utterances"].as_array().map(Vec::len), Some(80));
 }
 
+/// TIMIT's vowel labels (its documentation's vowel table).
+const TIMIT_VOWELS: [&str; 20] = [
+    "iy", "ih", "eh", "ey", "ae", "aa", "aw", "ay", "ah", "ao", "oy", "ow", "uh", "uw", "ux", "er",
+    "ax", "ix", "axr", "ax-h",
+];
+
 #[test]
 fn all_silence_scores_the_share_of_silence_frames() {
     let Some(refs) = load() else { return };
     let scores = score_all(&refs, all_pause);
     let all = scores.overall();
     // Independent truth: the frames whose centre falls in a silence label of the raw .phn files
-    // (h#, pau, epi, and q, which our folding reads as a pause).
+    // (h#, pau, epi, and a q with no vowel label on either side, which our folding reads as a
+    // pause).
     let mut silent = 0u64;
     let mut frames = 0u64;
     for (u, _) in &refs {
@@ -149,11 +157,17 @@ fn all_silence_scores_the_share_of_silence_frames() {
         let mut k = 0u64;
         while (k as f64 + 0.5) * 0.01 < end {
             let t = (k as f64 + 0.5) * 0.01;
-            let label = spans
-                .iter()
-                .find(|s| s.0 <= t && t < s.1)
-                .map_or("h#", |s| s.2);
-            silent += u64::from(matches!(label, "h#" | "pau" | "epi" | "q"));
+            let at = spans.iter().position(|s| s.0 <= t && t < s.1);
+            let label = at.map_or("h#", |i| spans[i].2);
+            let vowel_beside = at.is_some_and(|i| {
+                [i.checked_sub(1), Some(i + 1)]
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|j| spans.get(j))
+                    .any(|s| TIMIT_VOWELS.contains(&s.2))
+            });
+            silent +=
+                u64::from(matches!(label, "h#" | "pau" | "epi") || (label == "q" && !vowel_beside));
             frames += 1;
             k += 1;
         }
