@@ -11,7 +11,7 @@ use clap::{Args, ValueEnum};
 
 use xsheet::rules::{Config, DelayedStream, Fallback, Provenance};
 use xsheet::Frame;
-use xsheet_live::{LiveInput, Recv};
+use xsheet_live::{LiveConfig, LiveInput, Monitor, MonitorConfig, Reconnect, Recv};
 use xsheet_recognize::stream::StreamingPhones;
 
 /// `xsheet live` arguments.
@@ -45,6 +45,27 @@ pub struct LiveArgs {
     /// avatar).
     #[arg(long)]
     pub allow_remote: bool,
+    /// Play the input back through an output device, delayed by D like the frames, so that
+    /// voice and mouth are in sync.
+    #[arg(long)]
+    pub monitor: bool,
+    /// The output device for --monitor (see `xsheet devices`); the default output otherwise.
+    #[arg(long, value_name = "NAME", requires = "monitor")]
+    pub monitor_device: Option<String>,
+    /// When the input device fails or disappears, reopen it by name (with backoff) instead of
+    /// stopping; the time it was gone is filled with silence, so frame times stay right.
+    #[arg(long)]
+    pub reconnect: bool,
+    /// The input device's period, in frames (default: the device's own).
+    #[arg(long, value_name = "FRAMES")]
+    pub period: Option<u32>,
+    /// Stop after this many seconds of audio.
+    #[arg(long, value_name = "SECS")]
+    pub seconds: Option<f64>,
+    /// Write the phones the recognizer committed to this file (JSON cuts) at the end; they are
+    /// kept in memory until then.
+    #[arg(long, value_name = "FILE.json")]
+    pub cuts: Option<PathBuf>,
 }
 
 /// `--fallback`.
@@ -77,6 +98,20 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
 
+/// How [`run`] runs, beyond the engine's settings.
+#[derive(Default)]
+pub struct RunOptions {
+    /// Keep the frames and cuts for the caller (the benchmark compares them with offline); a
+    /// live session keeps nothing, so its memory stays flat.
+    pub keep: bool,
+    /// Keep the committed cuts only.
+    pub keep_cuts: bool,
+    /// Stop after this many 16 kHz samples.
+    pub limit: Option<u64>,
+    /// Play the input back at the delay.
+    pub monitor: Option<Monitor>,
+}
+
 /// What one run of the live pipeline did.
 pub struct RunStats {
     /// Every frame emitted, how it was made, and its capture-to-emit latency in ms.
@@ -87,20 +122,32 @@ pub struct RunStats {
     pub audio_seconds: f64,
     /// Capture chunks lost.
     pub overruns: u64,
+    /// Times the input device was reopened, and the 16 kHz samples of silence that filled the
+    /// gaps.
+    pub reconnects: u64,
+    /// See `reconnects`.
+    pub gap_samples: u64,
+    /// Monitor underruns (callbacks that found nothing to play).
+    pub monitor_underruns: u64,
 }
 
 /// Runs the pipeline on one input: capture → streaming recognition → the engine at delay D.
 /// `on_frame` sees each frame as it goes out.
-/// `keep` says whether the frames and cuts are kept for the caller (the benchmark compares them
-/// with offline); a live session keeps nothing, so its memory stays flat.
 pub fn run(
     mut input: LiveInput,
     config: Config,
     delay: f64,
     fallback: Fallback,
-    keep: bool,
+    options: RunOptions,
     mut on_frame: impl FnMut(&Frame, Provenance, Option<f64>) -> Result<()>,
 ) -> Result<RunStats> {
+    let RunOptions {
+        keep,
+        keep_cuts,
+        limit,
+        mut monitor,
+    } = options;
+    let keep_cuts = keep || keep_cuts;
     let fps = config.fps;
     let mut stream = DelayedStream::new(config, delay, fallback)?;
     let model = xsheet_recognize::PocketSphinx::model()?;
@@ -113,6 +160,9 @@ pub fn run(
         cuts: Vec::new(),
         audio_seconds: 0.0,
         overruns: 0,
+        reconnects: 0,
+        gap_samples: 0,
+        monitor_underruns: 0,
     };
     let (mut committed, mut tentative) = (Vec::new(), Vec::new());
     let mut heard_end = 0u64;
@@ -124,13 +174,26 @@ pub fn run(
                 .captured(t)
                 .map(|at| at.elapsed().as_secs_f64() * 1000.0);
             on_frame(&f, how, latency)?;
-            stats.frames.push((f, how, latency));
+            if keep {
+                stats.frames.push((f, how, latency));
+            }
             Ok(())
         };
     let mut due = Vec::new();
     loop {
+        let mut reached_limit = false;
         match input.recv_timeout(Duration::from_millis(5))? {
-            Recv::Chunk(chunk) => {
+            Recv::Chunk(mut chunk) => {
+                if let Some(limit) = limit {
+                    let room = limit.saturating_sub(chunk.start_sample) as usize;
+                    if chunk.samples.len() >= room {
+                        chunk.samples.truncate(room);
+                        reached_limit = true;
+                    }
+                }
+                if let Some(m) = &mut monitor {
+                    m.push(&chunk)?;
+                }
                 let end = chunk.start_sample + chunk.samples.len() as u64;
                 clock
                     .chunks
@@ -143,7 +206,7 @@ pub fn run(
                 committed.clear();
                 recognizer.feed(&chunk.samples, &mut committed, &mut tentative)?;
                 for c in committed.drain(..) {
-                    if keep {
+                    if keep_cuts {
                         stats.cuts.push(c);
                     }
                     stream.push_phone(c)?;
@@ -152,6 +215,22 @@ pub fn run(
             }
             Recv::Timeout => {}
             Recv::Ended => break,
+            Recv::Lost(why) => {
+                eprintln!("xsheet live: {why}; reconnecting (frames go on from the fallback)");
+            }
+            Recv::Reconnected {
+                gap_samples,
+                attempts,
+            } => {
+                eprintln!(
+                    "xsheet live: {} is back after {:.2} s ({attempts} attempts); the gap is silence",
+                    input.info().name,
+                    gap_samples as f64 / 16_000.0
+                );
+            }
+        }
+        if let Some(m) = &monitor {
+            m.check()?;
         }
         // The capture clock now: the newest audio's time plus how long ago it was captured.
         let now = heard_end as f64 / 16_000.0 + last_at.elapsed().as_secs_f64();
@@ -160,11 +239,14 @@ pub fn run(
         for &(f, how) in &due {
             emit(f, how, &clock, &mut stats)?;
         }
+        if reached_limit {
+            break;
+        }
     }
     committed.clear();
     recognizer.finish(&mut committed)?;
     for c in committed.drain(..) {
-        if keep {
+        if keep_cuts {
             stats.cuts.push(c);
         }
         stream.push_phone(c)?;
@@ -187,6 +269,14 @@ pub fn run(
     }
     stats.audio_seconds = heard_end as f64 / 16_000.0;
     stats.overruns = input.overruns();
+    stats.reconnects = input.reconnects();
+    stats.gap_samples = input.gap_samples();
+    input.stop();
+    if let Some(mut m) = monitor {
+        // What is queued is D of audio: let it play out.
+        m.drain(Duration::from_secs_f64(delay + 0.5));
+        stats.monitor_underruns = m.underruns();
+    }
     Ok(stats)
 }
 
@@ -199,9 +289,22 @@ pub fn live(args: LiveArgs) -> Result<()> {
         FallbackArg::Hold => Fallback::Hold,
         FallbackArg::Rest => Fallback::Rest,
     };
+    if let Some(s) = args.seconds {
+        if !(s.is_finite() && s > 0.0) {
+            bail!("--seconds {s}: give a positive number of seconds");
+        }
+    }
+    if args.reconnect && args.input.is_some() {
+        bail!("--reconnect is for a device; a file (--input) cannot disappear");
+    }
     let input = match (&args.input, &args.device) {
         (Some(path), _) => LiveInput::from_file_paced(path)?,
-        (None, device) => LiveInput::open(device.as_deref())?,
+        (None, device) => LiveInput::open_with(&LiveConfig {
+            device: device.clone(),
+            buffer_frames: args.period,
+            reconnect: args.reconnect.then(Reconnect::default),
+            ..LiveConfig::default()
+        })?,
     };
     eprintln!(
         "xsheet live: {} at {} Hz; delay D = {} ms (+ capture {} ms)",
@@ -210,6 +313,32 @@ pub fn live(args: LiveArgs) -> Result<()> {
         args.delay_ms,
         input.output_delay() as f64 / 16.0
     );
+    let monitor = if args.monitor {
+        let m = Monitor::open(&MonitorConfig {
+            device: args.monitor_device.clone(),
+            delay,
+            ..MonitorConfig::default()
+        })?;
+        eprintln!(
+            "xsheet live: monitor on {} at {} Hz, {} ch {}; it adds {:.1} ms of resampling and \
+             {:.1} ms of device latency inside D",
+            m.info().name,
+            m.info().rate,
+            m.info().channels,
+            m.info().format,
+            m.output_delay() as f64 * 1000.0 / f64::from(m.info().rate),
+            m.device_latency().as_secs_f64() * 1000.0
+        );
+        Some(m)
+    } else {
+        None
+    };
+    let options = RunOptions {
+        keep: false,
+        keep_cuts: args.cuts.is_some(),
+        limit: args.seconds.map(|s| (s * 16_000.0).round() as u64),
+        monitor,
+    };
     let view = if args.view {
         let avatar = std::sync::Arc::new(crate::visual::load_avatar(&args.avatar)?);
         let mut vc = xsheet_view::ViewConfig::new(avatar, args.fps);
@@ -230,32 +359,39 @@ pub fn live(args: LiveArgs) -> Result<()> {
     // Latencies in 0.1 ms bins up to 10 s: a fixed-size histogram, not a growing list.
     let mut histogram = vec![0u64; 100_001];
     let mut frames = 0u64;
-    let stats = run(input, config, delay, fallback, false, |f, how, latency| {
-        frames += 1;
-        if let Some(l) = latency {
-            histogram[((l * 10.0).round() as usize).min(100_000)] += 1;
-        }
-        if let Some(s) = &sender {
-            // The frame goes out now, at its deadline: the page draws it at once.
-            s.push(*f, s.now());
-        }
-        let t = f64::from(f.index) / fps;
-        let line = serde_json::json!({
-            "frame": f.index,
-            "time": (t * 1e6).round() / 1e6,
-            "from": f.from.get(),
-            "to": f.to.get(),
-            "offset": f.offset,
-            "phone": f.phone.name(),
-            "eyes": f.eyes.name(),
-            "emotion": f.emotion.map(|e| e.name()),
-            "latency_ms": latency.map(|l| (l * 10.0).round() / 10.0),
-            "provenance": provenance_name(how),
-        });
-        writeln!(out, "{line}")?;
-        out.flush()?;
-        Ok(())
-    })?;
+    let stats = run(
+        input,
+        config,
+        delay,
+        fallback,
+        options,
+        |f, how, latency| {
+            frames += 1;
+            if let Some(l) = latency {
+                histogram[((l * 10.0).round() as usize).min(100_000)] += 1;
+            }
+            if let Some(s) = &sender {
+                // The frame goes out now, at its deadline: the page draws it at once.
+                s.push(*f, s.now());
+            }
+            let t = f64::from(f.index) / fps;
+            let line = serde_json::json!({
+                "frame": f.index,
+                "time": (t * 1e6).round() / 1e6,
+                "from": f.from.get(),
+                "to": f.to.get(),
+                "offset": f.offset,
+                "phone": f.phone.name(),
+                "eyes": f.eyes.name(),
+                "emotion": f.emotion.map(|e| e.name()),
+                "latency_ms": latency.map(|l| (l * 10.0).round() / 10.0),
+                "provenance": provenance_name(how),
+            });
+            writeln!(out, "{line}")?;
+            out.flush()?;
+            Ok(())
+        },
+    )?;
     let counted: u64 = histogram.iter().sum();
     let quantile = |q: f64| {
         let target = (q * counted as f64).ceil().max(1.0) as u64;
@@ -275,6 +411,28 @@ pub fn live(args: LiveArgs) -> Result<()> {
         quantile(1.0),
         stats.overruns
     );
+    if stats.reconnects > 0 {
+        eprintln!(
+            "xsheet live: {} reconnects; {:.2} s of silence filled the gaps",
+            stats.reconnects,
+            stats.gap_samples as f64 / 16_000.0
+        );
+    }
+    if args.monitor {
+        eprintln!(
+            "xsheet live: monitor: {} underruns",
+            stats.monitor_underruns
+        );
+    }
+    if let Some(path) = &args.cuts {
+        let found = xsheet::Cuts {
+            phones: stats.cuts.clone(),
+            ..xsheet::Cuts::default()
+        };
+        let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+        xsheet::cuts::writer_for("json")?.write(&found, &mut out)?;
+        out.flush()?;
+    }
     if stats.overruns > 0 {
         bail!("{} capture chunks were lost (overruns)", stats.overruns);
     }
@@ -348,7 +506,10 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
                 Config::default(),
                 d / 1000.0,
                 Fallback::Hold,
-                true,
+                RunOptions {
+                    keep: true,
+                    ..RunOptions::default()
+                },
                 |_, _, _| Ok(()),
             )?;
             cpu += cpu_seconds() - c0;

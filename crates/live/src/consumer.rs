@@ -19,7 +19,7 @@ pub(crate) enum Msg {
     Failed(Error),
 }
 
-pub(crate) fn run(reader: SinkReader, mut resampler: Resampler16k, tx: Sender<Msg>) {
+pub(crate) fn run(reader: SinkReader, mut resampler: Resampler16k, tx: Sender<Msg>, name: String) {
     let shared = std::sync::Arc::clone(reader.shared());
     let mut expected = 0u64;
     let mut zeros: Vec<f32> = Vec::new();
@@ -68,7 +68,7 @@ pub(crate) fn run(reader: SinkReader, mut resampler: Resampler16k, tx: Sender<Ms
         if shared.failed.load(Ordering::Acquire) {
             let e = match shared.failure.pop() {
                 Some(Failure::Device(e)) => {
-                    Error::Config(format!("audio device error, capture stopped: {e}"))
+                    Error::Config(format!("audio input '{name}' failed: {e}; capture stopped"))
                 }
                 Some(Failure::File(e)) => e,
                 None => Error::Config("audio capture stopped on an unknown error".into()),

@@ -34,9 +34,11 @@ use xsheet_core::{Error, Result};
 
 mod consumer;
 mod file;
+mod monitor;
 mod sink;
 
 pub use cpal::SampleFormat;
+pub use monitor::{Monitor, MonitorConfig, OutputInfo, PlaybackShared, PlaybackSink};
 pub use sink::{Block, CaptureSink, SinkReader};
 
 use consumer::Msg;
@@ -66,6 +68,53 @@ pub enum Recv {
     Timeout,
     /// The input has ended (a file played to its end, or the input was stopped).
     Ended,
+    /// The device failed and [`LiveConfig::reconnect`] is set: it is being reopened (by name,
+    /// with backoff). The message names the device and the error.
+    Lost(String),
+    /// The device is back. The next chunk is the silence that fills the gap (its length is
+    /// `gap_samples`), so that the stream's timeline continues on the wall clock.
+    Reconnected {
+        /// The gap, in 16 kHz samples.
+        gap_samples: u64,
+        /// Attempts it took.
+        attempts: u32,
+    },
+}
+
+/// How to reopen a device that failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reconnect {
+    /// The wait before the first attempt; it doubles after each failed one.
+    pub first_wait: Duration,
+    /// The longest wait between attempts.
+    pub max_wait: Duration,
+    /// Give up (with the error) after this long without a device; `None`: never.
+    pub give_up_after: Option<Duration>,
+}
+
+impl Default for Reconnect {
+    fn default() -> Self {
+        Reconnect {
+            first_wait: Duration::from_millis(100),
+            max_wait: Duration::from_secs(2),
+            give_up_after: None,
+        }
+    }
+}
+
+/// Where a device input stands after a failure.
+#[derive(Debug)]
+struct Outage {
+    /// Why it failed.
+    error: String,
+    /// The end of the audio delivered before (16 kHz samples, on the caller's timeline) and when
+    /// it was captured.
+    end: u64,
+    end_at: Instant,
+    since: Instant,
+    next_try: Instant,
+    wait: Duration,
+    attempts: u32,
 }
 
 /// How to open a live device. `None` fields take the device's default.
@@ -82,6 +131,11 @@ pub struct LiveConfig {
     pub sample_format: Option<SampleFormat>,
     /// How many chunks (about 10 ms each) the queue between the callback and the consumer holds.
     pub queue_chunks: usize,
+    /// The device period to ask for, in frames (cpal's `BufferSize::Fixed`); `None`: the
+    /// device's default.
+    pub buffer_frames: Option<u32>,
+    /// Reopen the device when it fails, instead of ending with the error.
+    pub reconnect: Option<Reconnect>,
 }
 
 impl Default for LiveConfig {
@@ -92,6 +146,8 @@ impl Default for LiveConfig {
             channels: None,
             sample_format: None,
             queue_chunks: 50,
+            buffer_frames: None,
+            reconnect: None,
         }
     }
 }
@@ -276,6 +332,23 @@ pub struct LiveInput {
     info: InputInfo,
     delay: usize,
     ended: bool,
+    /// How a device was opened (to reopen it); `None` for a file.
+    config: Option<LiveConfig>,
+    outage: Option<Outage>,
+    /// Added to the start of every chunk of the current device stream (the gaps so far).
+    offset: u64,
+    /// A chunk held back while the gap's silence goes out first.
+    held: Option<Chunk16k>,
+    /// Whether the current stream has delivered its first chunk since a reconnect.
+    resync: bool,
+    /// The end and capture time of the latest chunk given out.
+    last_end: u64,
+    last_at: Option<Instant>,
+    reconnects: u64,
+    gap_samples: u64,
+    /// Overruns and xruns of device streams closed since.
+    past_overruns: u64,
+    past_xruns: u64,
 }
 
 impl std::fmt::Debug for LiveInput {
@@ -300,6 +373,12 @@ impl LiveInput {
 
     /// Opens an input device as `config` says.
     pub fn open_with(config: &LiveConfig) -> Result<LiveInput> {
+        let mut input = Self::open_device(config)?;
+        input.config = Some(config.clone());
+        Ok(input)
+    }
+
+    fn open_device(config: &LiveConfig) -> Result<LiveInput> {
         let host = cpal::default_host();
         let device = find_device(&host, config.device.as_deref())?;
         let name = device
@@ -336,6 +415,9 @@ impl LiveInput {
         }
         if let Some(f) = config.sample_format {
             format = f;
+        }
+        if let Some(b) = config.buffer_frames {
+            stream_config.buffer_size = cpal::BufferSize::Fixed(b);
         }
         let rate = stream_config.sample_rate;
         let channels = stream_config.channels;
@@ -416,7 +498,10 @@ impl LiveInput {
         let (tx, rx) = crossbeam_channel::bounded(CHANNEL_DEPTH);
         let consumer = std::thread::Builder::new()
             .name("xsheet-live-consumer".into())
-            .spawn(move || consumer::run(reader, resampler, tx))
+            .spawn({
+                let name = info.name.clone();
+                move || consumer::run(reader, resampler, tx, name)
+            })
             .map_err(|e| Error::Io {
                 at: xsheet_core::Location::default(),
                 source: e,
@@ -429,39 +514,195 @@ impl LiveInput {
             info,
             delay,
             ended: false,
+            config: None,
+            outage: None,
+            offset: 0,
+            held: None,
+            resync: false,
+            last_end: 0,
+            last_at: None,
+            reconnects: 0,
+            gap_samples: 0,
+            past_overruns: 0,
+            past_xruns: 0,
         })
     }
 
     /// The next chunk, waiting at most `timeout`. A device or file error comes back once as
-    /// `Err` (the capture has stopped); after that, and after the end, [`Recv::Ended`].
+    /// `Err` (the capture has stopped); after that, and after the end, [`Recv::Ended`]. With
+    /// [`LiveConfig::reconnect`], a device error comes back as [`Recv::Lost`] instead, then
+    /// [`Recv::Reconnected`] once the device is reopened.
     pub fn recv_timeout(&mut self, timeout: Duration) -> Result<Recv> {
+        if let Some(c) = self.held.take() {
+            return Ok(Recv::Chunk(self.deliver(c)));
+        }
+        if self.outage.is_some() {
+            return self.try_reconnect(timeout);
+        }
         if self.ended {
             return Ok(Recv::Ended);
         }
         match self.rx.recv_timeout(timeout) {
-            Ok(Msg::Chunk(c)) => Ok(Recv::Chunk(c)),
+            Ok(Msg::Chunk(mut c)) => {
+                c.start_sample += self.offset;
+                if self.resync {
+                    self.resync = false;
+                    // The new stream's first sample was captured about when this chunk began.
+                    let began = c
+                        .captured_at
+                        .checked_sub(Duration::from_secs_f64(
+                            c.samples.len() as f64 / f64::from(TARGET_RATE),
+                        ))
+                        .unwrap_or(c.captured_at);
+                    let gap = match self.last_at {
+                        Some(at) => (began.saturating_duration_since(at).as_secs_f64()
+                            * f64::from(TARGET_RATE))
+                        .round() as u64,
+                        None => 0,
+                    };
+                    self.offset += gap;
+                    c.start_sample += gap;
+                    self.gap_samples += gap;
+                    if gap > 0 {
+                        let silence = Chunk16k {
+                            samples: vec![0.0; gap as usize],
+                            start_sample: self.last_end,
+                            captured_at: began,
+                        };
+                        self.held = Some(c);
+                        return Ok(Recv::Chunk(self.deliver(silence)));
+                    }
+                }
+                Ok(Recv::Chunk(self.deliver(c)))
+            }
             Ok(Msg::Ended) | Err(RecvTimeoutError::Disconnected) => {
                 self.ended = true;
                 Ok(Recv::Ended)
             }
-            Ok(Msg::Failed(e)) => {
-                self.ended = true;
-                self.stop();
-                Err(e)
-            }
+            Ok(Msg::Failed(e)) => match (&self.config, self.stream.is_some()) {
+                (Some(config), true) if config.reconnect.is_some() => {
+                    let wait = config.reconnect.map_or(Duration::ZERO, |r| r.first_wait);
+                    self.close_stream();
+                    let now = Instant::now();
+                    let message = e.to_string();
+                    self.outage = Some(Outage {
+                        error: message.clone(),
+                        end: self.last_end,
+                        end_at: self.last_at.unwrap_or(now),
+                        since: now,
+                        next_try: now + wait,
+                        wait,
+                        attempts: 0,
+                    });
+                    Ok(Recv::Lost(message))
+                }
+                _ => {
+                    self.ended = true;
+                    self.stop();
+                    Err(e)
+                }
+            },
             Err(RecvTimeoutError::Timeout) => Ok(Recv::Timeout),
         }
+    }
+
+    fn deliver(&mut self, c: Chunk16k) -> Chunk16k {
+        self.last_end = c.start_sample + c.samples.len() as u64;
+        self.last_at = Some(c.captured_at);
+        c
+    }
+
+    /// Stops the current device stream and its consumer, keeping their counts.
+    fn close_stream(&mut self) {
+        self.past_overruns += self.shared.overruns.load(Ordering::Relaxed);
+        self.past_xruns += self.shared.xruns.load(Ordering::Relaxed);
+        self.shared.stop.store(true, Ordering::Release);
+        if let Some(stream) = self.stream.take() {
+            let _ = stream.pause();
+            drop(stream);
+        }
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+
+    fn try_reconnect(&mut self, timeout: Duration) -> Result<Recv> {
+        let (Some(config), Some(outage)) = (self.config.clone(), self.outage.as_mut()) else {
+            return Ok(Recv::Ended);
+        };
+        let policy = config.reconnect.unwrap_or_default();
+        let now = Instant::now();
+        if now < outage.next_try {
+            std::thread::sleep((outage.next_try - now).min(timeout));
+            return Ok(Recv::Timeout);
+        }
+        outage.attempts += 1;
+        match Self::open_device(&config) {
+            Ok(mut fresh) => {
+                std::mem::swap(&mut self.rx, &mut fresh.rx);
+                std::mem::swap(&mut self.shared, &mut fresh.shared);
+                self.stream = fresh.stream.take();
+                self.threads = std::mem::take(&mut fresh.threads);
+                self.delay = fresh.delay;
+                self.info = fresh.info.clone();
+                drop(fresh);
+                let attempts = outage.attempts;
+                let gap =
+                    (outage.end_at.elapsed().as_secs_f64() * f64::from(TARGET_RATE)).round() as u64;
+                self.last_end = outage.end;
+                self.last_at = Some(outage.end_at);
+                self.offset = outage.end;
+                self.outage = None;
+                self.resync = true;
+                self.reconnects += 1;
+                Ok(Recv::Reconnected {
+                    gap_samples: gap,
+                    attempts,
+                })
+            }
+            Err(e) => {
+                if policy
+                    .give_up_after
+                    .is_some_and(|limit| outage.since.elapsed() >= limit)
+                {
+                    let message = format!(
+                        "{}; reopening it failed for {:.1} s ({} attempts), the last time: {e}",
+                        outage.error,
+                        outage.since.elapsed().as_secs_f64(),
+                        outage.attempts
+                    );
+                    self.outage = None;
+                    self.ended = true;
+                    return Err(Error::Config(message));
+                }
+                outage.wait = (outage.wait * 2)
+                    .min(policy.max_wait)
+                    .max(Duration::from_millis(1));
+                outage.next_try = Instant::now() + outage.wait;
+                Ok(Recv::Timeout)
+            }
+        }
+    }
+
+    /// Times the device was reopened after failing.
+    pub fn reconnects(&self) -> u64 {
+        self.reconnects
+    }
+
+    /// 16 kHz samples of silence put in for the time the device was gone.
+    pub fn gap_samples(&self) -> u64 {
+        self.gap_samples
     }
 
     /// Chunks dropped because the queue was full (the consumer fell behind). Each is replaced
     /// by silence in the output.
     pub fn overruns(&self) -> u64 {
-        self.shared.overruns.load(Ordering::Relaxed)
+        self.past_overruns + self.shared.overruns.load(Ordering::Relaxed)
     }
 
     /// Overruns the device itself reported (ALSA xruns).
     pub fn device_xruns(&self) -> u64 {
-        self.shared.xruns.load(Ordering::Relaxed)
+        self.past_xruns + self.shared.xruns.load(Ordering::Relaxed)
     }
 
     /// The delay the capture path adds, in 16 kHz samples: one capture chunk plus the
@@ -486,6 +727,8 @@ impl LiveInput {
             let _ = t.join();
         }
         self.ended = true;
+        self.outage = None;
+        self.held = None;
     }
 }
 

@@ -67,6 +67,7 @@ fn captures_a_file_through_an_alsa_pcm() {
         channels: Some(1),
         sample_format: Some(SampleFormat::I16),
         queue_chunks: want.len() / 160 + 8,
+        ..LiveConfig::default()
     })
     .expect("open the ALSA PCM");
     assert_eq!(input.info().rate, 16_000);
@@ -92,6 +93,7 @@ fn captures_a_file_through_an_alsa_pcm() {
             }
             Recv::Timeout => {}
             Recv::Ended => panic!("the stream ended after {} samples", got.len()),
+            other => panic!("{other:?}"),
         }
     }
     input.stop();

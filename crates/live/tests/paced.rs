@@ -41,6 +41,7 @@ fn collect(input: &mut LiveInput) -> Vec<Chunk16k> {
             Recv::Chunk(c) => chunks.push(c),
             Recv::Timeout => {}
             Recv::Ended => return chunks,
+            other => panic!("a file cannot be lost: {other:?}"),
         }
     }
 }

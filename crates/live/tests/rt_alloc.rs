@@ -1,11 +1,16 @@
-//! The callback path allocates nothing: a counting global allocator watches
-//! `CaptureSink::push` for thousands of blocks, including the queue-full (overrun) case.
+//! The callback paths allocate nothing: a counting global allocator watches
+//! `CaptureSink::push` for thousands of blocks, including the queue-full (overrun) case, and
+//! the monitor's `PlaybackSink::fill`, including the ring-empty (underrun) case.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::time::Instant;
 
-use xsheet_live::CaptureSink;
+use std::sync::Arc;
+use std::time::Duration;
+
+use crossbeam_queue::ArrayQueue;
+use xsheet_live::{CaptureSink, PlaybackSink};
 
 struct Counting;
 
@@ -123,4 +128,56 @@ fn chunks_hold_the_converted_samples_in_order() {
     assert_eq!(sink.overruns(), 1);
     let indices: Vec<u64> = std::iter::from_fn(|| reader.pop().map(|b| b.index())).collect();
     assert_eq!(indices, vec![2, 3, 4, 5]);
+}
+
+#[test]
+fn playback_callback_never_allocates_even_when_the_ring_runs_dry() {
+    let ring = Arc::new(ArrayQueue::new(4800));
+    let (mut sink, shared) = PlaybackSink::new(Arc::clone(&ring), 2);
+    PlaybackSink::prime(&shared);
+    let mut i16_out = vec![0i16; 2 * 240];
+    let mut f32_out = vec![0f32; 2 * 256];
+    let mut u8_out = vec![0u8; 2 * 100];
+    let mut total = 0u64;
+    let mut next = 0u32;
+    for round in 0..6000usize {
+        // The producer keeps up, then stalls (underruns), then catches up again.
+        if !(2000..3000).contains(&round) {
+            while ring.len() < 1200 {
+                let _ = ring.push((next as f32 * 0.01).sin() * 0.5);
+                next += 1;
+            }
+        }
+        let latency = Some(Duration::from_micros(round as u64));
+        let ((), n) = count(|| match round % 3 {
+            0 => sink.fill(&mut i16_out, latency),
+            1 => sink.fill(&mut f32_out, latency),
+            _ => sink.fill(&mut u8_out, None),
+        });
+        total += n;
+    }
+    assert_eq!(total, 0, "the playback callback allocated {total} times");
+}
+
+#[test]
+fn playback_writes_mono_to_every_channel_and_skips_what_it_made_up() {
+    let ring = Arc::new(ArrayQueue::new(16));
+    let (mut sink, shared) = PlaybackSink::new(Arc::clone(&ring), 2);
+    for x in [0.5f32, -0.5] {
+        ring.push(x).expect("room");
+    }
+    let mut out = [1.0f32; 6];
+    // Not primed yet: silence without an underrun.
+    sink.fill(&mut out, None);
+    assert_eq!(out, [0.5, 0.5, -0.5, -0.5, 0.0, 0.0]);
+    PlaybackSink::prime(&shared);
+    sink.fill(&mut out, None);
+    assert_eq!(out, [0.0; 6]);
+    // 3 frames made up: the next 3 samples to arrive are skipped, so the sound stays on time.
+    for x in [0.1f32, 0.2, 0.3, 0.4, 0.25] {
+        ring.push(x).expect("room");
+    }
+    let mut two = [0.0f32; 4];
+    sink.fill(&mut two, None);
+    assert_eq!(two, [0.4, 0.4, 0.25, 0.25]);
 }
