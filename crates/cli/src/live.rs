@@ -59,6 +59,15 @@ pub struct LiveArgs {
     /// The input device's period, in frames (default: the device's own).
     #[arg(long, value_name = "FRAMES")]
     pub period: Option<u32>,
+    /// The input device's rate to ask for (default: the device's own).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<u32>,
+    /// The input device's channel count to ask for.
+    #[arg(long, value_name = "N")]
+    pub channels: Option<u16>,
+    /// The input device's sample format to ask for.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub sample_format: Option<FormatArg>,
     /// Stop after this many seconds of audio.
     #[arg(long, value_name = "SECS")]
     pub seconds: Option<f64>,
@@ -66,6 +75,17 @@ pub struct LiveArgs {
     /// kept in memory until then.
     #[arg(long, value_name = "FILE.json")]
     pub cuts: Option<PathBuf>,
+}
+
+/// `--sample-format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// 16-bit integer.
+    I16,
+    /// 32-bit integer.
+    I32,
+    /// 32-bit float.
+    F32,
 }
 
 /// `--fallback`.
@@ -302,6 +322,13 @@ pub fn live(args: LiveArgs) -> Result<()> {
         (None, device) => LiveInput::open_with(&LiveConfig {
             device: device.clone(),
             buffer_frames: args.period,
+            sample_rate: args.rate,
+            channels: args.channels,
+            sample_format: args.sample_format.map(|f| match f {
+                FormatArg::I16 => xsheet_live::SampleFormat::I16,
+                FormatArg::I32 => xsheet_live::SampleFormat::I32,
+                FormatArg::F32 => xsheet_live::SampleFormat::F32,
+            }),
             reconnect: args.reconnect.then(Reconnect::default),
             ..LiveConfig::default()
         })?,

@@ -182,7 +182,10 @@ impl CaptureSink {
                     .iter_mut()
                     .zip(&rest[..take])
                 {
-                    *d = f32::from_sample_(s);
+                    // Clamped, and NaN read as 0: a float device can send anything, and the
+                    // resampler's FFT must not see infinities.
+                    let x = f32::from_sample_(s);
+                    *d = if x.is_nan() { 0.0 } else { x.clamp(-1.0, 1.0) };
                 }
             }
             self.fill += take;
