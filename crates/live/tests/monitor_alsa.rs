@@ -41,13 +41,26 @@ fn speaker(fifo: std::path::PathBuf, done: Arc<AtomicBool>) -> Heard {
     let block = BLOCK_FRAMES * 4;
     loop {
         let mut f = std::fs::File::open(&fifo).expect("open the FIFO");
-        let _ = rustix::pipe::fcntl_setpipe_size(&f, 4096);
+        // The writer may already have filled more than a page (the pipe cannot shrink below
+        // what it holds): drop that silence and try again.
+        let mut junk = vec![0u8; 65536];
+        for _ in 0..100 {
+            if rustix::pipe::fcntl_setpipe_size(&f, 4096).is_ok() {
+                break;
+            }
+            let _ = f.read(&mut junk);
+        }
+        let size = rustix::pipe::fcntl_getpipe_size(&f).expect("pipe size");
         let mut heard = Heard {
             bytes: Vec::new(),
             start: Instant::now(),
             late_blocks: 0,
         };
         let mut buf = vec![0u8; block];
+        if size != 4096 {
+            // Only an open that is not the stream's can end here; a stream's would fail below.
+            heard.late_blocks = usize::MAX;
+        }
         let mut j = 0u32;
         loop {
             if j > 0 {
@@ -179,6 +192,11 @@ fn the_monitor_plays_the_input_delayed_by_d_through_an_alsa_pcm() {
     let heard = reader.join().expect("speaker thread");
     let origin = origin.expect("chunks");
 
+    assert_ne!(
+        heard.late_blocks,
+        usize::MAX,
+        "the pipe could not be shrunk"
+    );
     assert_eq!(underruns, 0, "the ring ran dry ({underrun_frames} frames)");
     // S16_LE stereo: both channels carry the same mono signal.
     let frames: Vec<[i16; 2]> = heard
