@@ -71,8 +71,9 @@ pub enum Recv {
     /// The device failed and [`LiveConfig::reconnect`] is set: it is being reopened (by name,
     /// with backoff). The message names the device and the error.
     Lost(String),
-    /// The device is back. The next chunk is the silence that fills the gap (its length is
-    /// `gap_samples`), so that the stream's timeline continues on the wall clock.
+    /// The device is back. The next chunk is the silence that fills the gap, so that the
+    /// stream's timeline continues on the wall clock; its length is set by the new stream's first
+    /// chunk, and `gap_samples` is the estimate at reopening.
     Reconnected {
         /// The gap, in 16 kHz samples.
         gap_samples: u64,
