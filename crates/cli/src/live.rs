@@ -369,6 +369,8 @@ pub fn live(args: LiveArgs) -> Result<()> {
     let view = if args.view {
         let avatar = std::sync::Arc::new(crate::visual::load_avatar(&args.avatar)?);
         let mut vc = xsheet_view::ViewConfig::new(avatar, args.fps);
+        // The page shows D: the mouth is that far behind the voice (unless --monitor delays it).
+        vc.delay = Duration::try_from_secs_f64(args.delay_ms / 1000.0).ok();
         if let Some(bind) = args.bind {
             vc.bind = bind;
         }
@@ -517,10 +519,13 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
         bail!("{}: no .wav files", args.corpus.display());
     }
     let keymap = xsheet::KeyMap::default();
-    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_as_offline\tkeyframe_acc\tcpu_per_audio_s\toverruns\tfiles");
+    // same_picture: the frame shows what the offline frame shows (mouth image, eyes, emotion);
+    // identical: every field, the engine's phone numbering included.
+    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tcpu_per_audio_s\toverruns\tfiles");
     for &d in &args.delay_ms {
         let (mut lat, mut same, mut total, mut kf_ok, mut kf_n) =
             (Vec::new(), 0usize, 0usize, 0usize, 0usize);
+        let mut same_picture = 0usize;
         // Per provenance (final, provisional, fallback): frames, and frames showing the same image.
         let mut by_how = [(0usize, 0usize); 3];
         let mut why = [0usize; 4];
@@ -553,6 +558,9 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
             for ((f, how, l), g) in stats.frames.iter().zip(&offline.frames) {
                 total += 1;
                 same += usize::from(f == g);
+                same_picture += usize::from(
+                    f.image() == g.image() && f.eyes == g.eyes && f.emotion == g.emotion,
+                );
                 let k = match how {
                     Provenance::Final => 0,
                     Provenance::Provisional => 1,
@@ -600,10 +608,11 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
         }
         lat.sort_by(f64::total_cmp);
         println!(
-            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{}\t{:.3}\t{overruns}\t{}",
+            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{:.3}\t{overruns}\t{}",
             percentile(&lat, 0.5),
             percentile(&lat, 0.95),
             lat.last().copied().unwrap_or(0.0),
+            100.0 * same_picture as f64 / total.max(1) as f64,
             100.0 * same as f64 / total.max(1) as f64,
             if kf_n > 0 {
                 format!("{:.1}%", 100.0 * kf_ok as f64 / kf_n as f64)

@@ -20,6 +20,12 @@ use crate::align::BOUNDARY_SHIFT;
 /// Frames (10 ms) a segment's end must lie behind the newest frame before it is committed.
 pub const COMMIT_FRAMES: u32 = 12;
 
+/// The phone language model's weight. Low, because the phone LM mostly makes the newest phones
+/// change their minds: on timit-dev at D = 150 ms, weight 2 → 1 → 0.2 → 0.05 took the frames
+/// showing the offline picture from 69% to 72%, 78% and 79%, with keyframe accuracy 62.7%, 63.7%,
+/// 63.3% and 63.4% (`XSHEET_DEBUG=1 xsheet bench latency`).
+pub const LM_WEIGHT: &str = "0.05";
+
 /// An utterance longer than this restarts at its next committed pause (seconds).
 pub const RESTART_AFTER: f64 = 8.0;
 
@@ -78,7 +84,7 @@ impl StreamingPhones {
             ("-remove_silence", "no"),
             ("-beam", "1e-20"),
             ("-pbeam", "1e-20"),
-            ("-lw", "2.0"),
+            ("-lw", LM_WEIGHT),
         ])?;
         Ok(StreamingPhones {
             decoder,
