@@ -62,16 +62,17 @@ impl SourceArgs {
 
 /// Reads a WAV file and finds its cuts.
 pub fn cuts_from_audio(path: &Path, source: &SourceArgs, progress: ProgressMode) -> Result<Cuts> {
-    let audio = xsheet_capture::read_all_16k(path)?;
-    let samples = audio.to_i16();
+    // The header now (a file that is no WAV fails here); the samples are read in chunks, one
+    // utterance at a time, so memory stays bounded whatever the length.
+    let duration = xsheet_capture::WavSource::open(path)?.info().output_len() as f64 / 16_000.0;
     let transcript = source.transcript()?;
-    let audio = Audio {
-        samples: &samples,
-        path: Some(path),
-    };
-    let duration = audio.duration();
     if let Some(command) = &source.external {
+        // The program reads the file itself.
         let mut ext = External::from_command_line(command, source.external_format.clone())?;
+        let audio = Audio {
+            samples: &[],
+            path: Some(path),
+        };
         return Ok(ext.cuts(audio, transcript.as_deref())?);
     }
     let recognizer: Recognizer = source.recognizer.parse()?;
@@ -118,7 +119,7 @@ pub fn cuts_from_audio(path: &Path, source: &SourceArgs, progress: ProgressMode)
         }
         _ => {}
     }
-    let cuts = sphinx.cuts(audio, transcript.as_deref())?;
+    let cuts = sphinx.cuts_of_file(path, transcript.as_deref())?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }

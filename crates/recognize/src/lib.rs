@@ -11,6 +11,7 @@ pub mod file;
 pub mod g2p;
 pub mod pocketsphinx;
 pub mod recognize;
+pub mod samples;
 pub mod source;
 pub mod stream;
 pub mod vad;

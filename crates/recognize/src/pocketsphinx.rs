@@ -17,6 +17,7 @@ use crate::align::{Aligner, Alignment, Pronounced};
 use crate::dict::Dictionary;
 use crate::g2p;
 use crate::recognize::{PhoneRecognizer, WordRecognizer};
+use crate::samples::Samples;
 use crate::source::{Audio, PhonemeSource};
 use crate::vad;
 
@@ -128,6 +129,29 @@ impl PocketSphinx {
 
     /// Aligns a transcript (emotion tags allowed; they are kept on the words).
     pub fn align(&mut self, audio: Audio<'_>, transcript: &str) -> Result<Cuts, Error> {
+        self.align_samples(&mut Samples::Memory(audio.samples), transcript)
+    }
+
+    /// The cuts of a WAV file, read in chunks: with a transcript aligned, without recognised.
+    /// Memory is one utterance (at most 20 s) whatever the file's length.
+    pub fn cuts_of_file(
+        &mut self,
+        path: &std::path::Path,
+        transcript: Option<&str>,
+    ) -> Result<Cuts, Error> {
+        let mut samples = Samples::file(path)?;
+        match transcript {
+            Some(text) if !text.trim().is_empty() => self.align_samples(&mut samples, text),
+            _ => self.recognize_samples(&mut samples),
+        }
+    }
+
+    /// [`PocketSphinx::align`] on samples from memory or a file.
+    pub fn align_samples(
+        &mut self,
+        samples: &mut Samples<'_>,
+        transcript: &str,
+    ) -> Result<Cuts, Error> {
         let script = xsheet_cuts::transcript::parse_transcript(transcript)?;
         let mut words = Vec::with_capacity(script.len());
         for w in &script {
@@ -136,17 +160,20 @@ impl PocketSphinx {
             }
             words.push(self.pronounce(&w.word)?);
         }
-        let samples = audio.samples;
-        if is_silent(samples) {
+        let levels = samples.levels()?;
+        if levels.len == 0 {
+            return Ok(Cuts::default());
+        }
+        if levels.is_silent() {
             return Ok(Cuts {
-                phones: silence(0.0, samples.len()).phones,
+                phones: silence(0.0, levels.len).phones,
                 ..Cuts::default()
             });
         }
-        let parts = vad::split(samples, vad::MAX_UTTERANCE);
+        let parts = vad::split_levels(&levels.energies, levels.len, vad::MAX_UTTERANCE);
         let speech: Vec<usize> = parts
             .iter()
-            .map(|r| vad::speech_frames(&samples[r.clone()]).max(1))
+            .map(|r| vad::speech_frames_levels(levels.frames(r)).max(1))
             .collect();
         let mut cuts = Cuts {
             alphabet: Alphabet::Arpabet,
@@ -155,7 +182,8 @@ impl PocketSphinx {
         let mut next = 0usize;
         for (k, range) in parts.iter().enumerate() {
             let offset = range.start as f64 / 16_000.0;
-            let chunk = &samples[range.clone()];
+            let chunk = samples.read(range.clone())?;
+            let chunk: &[i16] = &chunk;
             let rest = &words[next..];
             let last = k + 1 == parts.len();
             let left: usize = speech[k..].iter().sum();
@@ -205,7 +233,7 @@ impl PocketSphinx {
                 offset,
                 offset + chunk.len() as f64 / 16_000.0,
             );
-            self.report(range.end, samples.len());
+            self.report(range.end, levels.len);
         }
         // Tags and sentence ends onto the timed words.
         if !cuts.words.is_empty() {
@@ -216,14 +244,23 @@ impl PocketSphinx {
 
     /// Recognises speech with no transcript.
     pub fn recognize(&mut self, audio: Audio<'_>) -> Result<Cuts, Error> {
-        let samples = audio.samples;
+        self.recognize_samples(&mut Samples::Memory(audio.samples))
+    }
+
+    /// [`PocketSphinx::recognize`] on samples from memory or a file.
+    pub fn recognize_samples(&mut self, samples: &mut Samples<'_>) -> Result<Cuts, Error> {
+        let levels = samples.levels()?;
+        if levels.len == 0 {
+            return Ok(Cuts::default());
+        }
         let mut cuts = Cuts {
             alphabet: Alphabet::Arpabet,
             ..Cuts::default()
         };
-        for range in vad::split(samples, vad::MAX_UTTERANCE) {
+        for range in vad::split_levels(&levels.energies, levels.len, vad::MAX_UTTERANCE) {
             let offset = range.start as f64 / 16_000.0;
-            let chunk = &samples[range.clone()];
+            let chunk = samples.read(range.clone())?;
+            let chunk: &[i16] = &chunk;
             let piece = self.recognize_chunk(chunk, offset)?;
             append(
                 &mut cuts,
@@ -231,7 +268,7 @@ impl PocketSphinx {
                 offset,
                 offset + chunk.len() as f64 / 16_000.0,
             );
-            self.report(range.end, samples.len());
+            self.report(range.end, levels.len);
         }
         Ok(cuts)
     }

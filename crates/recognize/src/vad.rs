@@ -4,21 +4,24 @@
 use std::ops::Range;
 
 /// 10 ms frames at 16 kHz.
-const FRAME: usize = 160;
+pub(crate) const FRAME: usize = 160;
 
 /// The longest utterance, in samples (20 s).
 pub const MAX_UTTERANCE: usize = 20 * 16_000;
 
 /// Log energy per 10 ms frame.
 fn energies(samples: &[i16]) -> Vec<f32> {
-    samples
-        .chunks(FRAME)
-        .map(|c| {
-            let e: f64 =
-                c.iter().map(|&s| f64::from(s) * f64::from(s)).sum::<f64>() / c.len() as f64;
-            (10.0 * (e + 1.0).log10()) as f32
-        })
-        .collect()
+    samples.chunks(FRAME).map(frame_energy).collect()
+}
+
+/// The log energy of one frame of samples (10 log10 of the mean square, plus one).
+pub(crate) fn frame_energy(frame: &[i16]) -> f32 {
+    let e: f64 = frame
+        .iter()
+        .map(|&s| f64::from(s) * f64::from(s))
+        .sum::<f64>()
+        / frame.len().max(1) as f64;
+    (10.0 * (e + 1.0).log10()) as f32
 }
 
 /// Frames below this level are silence: a third of the way from the noise floor (10th
@@ -58,19 +61,23 @@ fn pauses(e: &[f32], min_frames: usize) -> Vec<Range<usize>> {
 
 /// Splits `samples` into utterances of at most `max` samples, cutting in the middle of pauses
 /// (the longest pause in reach first). Where no pause is in reach, cuts at `max`.
-#[allow(clippy::single_range_in_vec_init)] // a list of ranges that may hold one
 pub fn split(samples: &[i16], max: usize) -> Vec<Range<usize>> {
-    if samples.len() <= max {
-        return vec![0..samples.len()];
+    split_levels(&energies(samples), samples.len(), max)
+}
+
+/// [`split`] from the frame energies of `len` samples (see [`crate::samples::Levels`]).
+#[allow(clippy::single_range_in_vec_init)] // a list of ranges that may hold one
+pub fn split_levels(e: &[f32], len: usize, max: usize) -> Vec<Range<usize>> {
+    if len <= max {
+        return vec![0..len];
     }
-    let e = energies(samples);
-    let candidates: Vec<(usize, usize)> = pauses(&e, 15)
+    let candidates: Vec<(usize, usize)> = pauses(e, 15)
         .into_iter()
         .map(|r| (((r.start + r.end) / 2) * FRAME, r.len()))
         .collect();
     let mut out = Vec::new();
     let mut start = 0;
-    while samples.len() - start > max {
+    while len - start > max {
         let limit = start + max;
         // Prefer a long pause in the second half of the window, so utterances are not tiny.
         let best = candidates
@@ -82,7 +89,7 @@ pub fn split(samples: &[i16], max: usize) -> Vec<Range<usize>> {
         out.push(start..cut);
         start = cut;
     }
-    out.push(start..samples.len());
+    out.push(start..len);
     out
 }
 
@@ -133,11 +140,15 @@ pub fn snap_pauses(cuts: &mut [xsheet_core::PhoneCut], samples: &[i16], offset: 
 /// The share of 10 ms frames that are speech in a range (for giving words to utterances in
 /// proportion to how much is said in each).
 pub fn speech_frames(samples: &[i16]) -> usize {
-    let e = energies(samples);
+    speech_frames_levels(&energies(samples))
+}
+
+/// [`speech_frames`] from the frame energies of the range.
+pub fn speech_frames_levels(e: &[f32]) -> usize {
     if e.is_empty() {
         return 0;
     }
-    let th = threshold(&e);
+    let th = threshold(e);
     e.iter().filter(|&&v| v >= th).count()
 }
 
