@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use serde::Deserialize;
+use xsheet_core::cut::{check_span, show_time};
 use xsheet_core::{
     Alphabet, Animation, Emotion, EmotionScope, Error, Eyes, Frame, Key, Keys, Location, Phone,
     PhoneRecord, WordCut, WordRecord,
@@ -64,7 +65,8 @@ struct WordJson {
 /// Reads a file written by `xsheet animate --format json` back into an [`Animation`]: frames,
 /// phones and words. Unknown fields are ignored, as the schema asks. A word's emotion is taken to
 /// be tagged at its sentence's end when the word ends a sentence, else on the word (the export
-/// does not say which). Errors name the file.
+/// does not say which). The fps must be from 1 to 1000 and times finite, not negative and at
+/// most a week, as the rule engine makes them. Errors name the file.
 pub fn frames_from_json(path: &Path) -> Result<Animation, Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::from(e).in_file(path))?;
     frames_from_json_str(&text).map_err(|e| e.in_file(path))
@@ -84,9 +86,25 @@ pub fn frames_from_json_str(text: &str) -> Result<Animation, Error> {
             doc.version
         )));
     }
-    if !(doc.fps.is_finite() && doc.fps > 0.0) {
-        return Err(bad(format!("fps {} must be a positive number", doc.fps)));
+    // The rule engine's range (`xsheet animate --fps`); beyond it the exporter's rounding to
+    // microseconds turns the number into 0 or infinity, which it cannot write back.
+    if !(1.0..=1000.0).contains(&doc.fps) {
+        return Err(bad(format!(
+            "fps {} must be from 1 to 1000",
+            show_time(doc.fps)
+        )));
     }
+    // Times as the cut readers take them: finite, not negative, at most a week.
+    let span = |start: f64, end: f64, what: &str| {
+        check_span(start, end, Location::default).map_err(|e| bad(format!("{what}: {e}")))
+    };
+    if doc.duration < 0.0 {
+        return Err(bad(format!(
+            "duration {} s is negative",
+            show_time(doc.duration)
+        )));
+    }
+    span(0.0, doc.duration, "duration")?;
     let key = |n: u8, what: &str| {
         Key::new(n).ok_or_else(|| bad(format!("{what}: keyframe {n} is not 1 to 8")))
     };
@@ -138,6 +156,7 @@ pub fn frames_from_json_str(text: &str) -> Result<Animation, Error> {
     let mut phones = Vec::with_capacity(doc.phones.len());
     for (i, p) in doc.phones.iter().enumerate() {
         let what = format!("phone {i}");
+        span(p.start, p.end, &what)?;
         let keys = match p.keys[..] {
             [k] => Keys::One(key(k, &what)?),
             [a, b] => Keys::Two(key(a, &what)?, key(b, &what)?),
@@ -159,6 +178,7 @@ pub fn frames_from_json_str(text: &str) -> Result<Animation, Error> {
     let mut word_records = Vec::with_capacity(doc.words.len());
     for (i, w) in doc.words.iter().enumerate() {
         let what = format!("word {i}");
+        span(w.start, w.end, &what)?;
         let e = emotion(&w.emotion, &what)?;
         let scope = if w.sentence_end {
             EmotionScope::SentenceEnd
