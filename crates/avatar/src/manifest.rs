@@ -46,7 +46,7 @@ pub struct Manifest {
     pub description: Option<String>,
     /// Width and height of every keyframe, in-between and eyes image, in pixels.
     pub size: (u32, u32),
-    /// The phone→keyframe overrides, in the order written.
+    /// The phone→keyframe overrides, in phone order, each phone once.
     pub phones: Vec<(Phone, KeySpec)>,
     /// The keyframes' files, keyframe 1 first, resolved inside the package folder.
     pub keys: Vec<PathBuf>,
@@ -145,6 +145,7 @@ pub fn parse(text: &str, dir: &Path, file: &Path) -> Result<Manifest, Error> {
         ));
     }
     let mut phones = Vec::new();
+    let mut labels: BTreeMap<Phone, (&str, &Spanned<String>)> = BTreeMap::new();
     for (label, spec) in &raw.phones {
         let phone = Phone::from_arpabet(label).ok_or_else(|| {
             at(
@@ -153,6 +154,15 @@ pub fn parse(text: &str, dir: &Path, file: &Path) -> Result<Manifest, Error> {
                 format!("[phones]: '{label}' is not an ARPAbet phone"),
             )
         })?;
+        // Labels differ in case and stress digits (`aa`, `AA1`) but not in the phone they name.
+        if let Some((first, other)) = labels.insert(phone, (label, spec)) {
+            let later = other.span().start.max(spec.span().start);
+            return Err(at(
+                file,
+                Some(line_of(text, later)),
+                format!("[phones]: '{first}' and '{label}' are both {phone}; give each phone once"),
+            ));
+        }
         let parsed = KeyMap::parse_spec(spec.get_ref()).map_err(|e| {
             at(
                 file,
@@ -165,6 +175,7 @@ pub fn parse(text: &str, dir: &Path, file: &Path) -> Result<Manifest, Error> {
             .map_err(|e| at(file, line(spec.span()), format!("[phones] {label}: {e}")))?;
         phones.push((phone, parsed));
     }
+    phones.sort_by_key(|(phone, _)| *phone);
 
     let resolve = |rel: &Spanned<String>, what: &str| -> Result<PathBuf, Error> {
         inside(dir, rel.get_ref()).map_err(|m| at(file, line(rel.span()), format!("{what}: {m}")))
@@ -222,7 +233,7 @@ fn table<'a, K: Ord>(
     name: &str,
     slot: impl Fn(&str) -> Option<K>,
 ) -> Result<BTreeMap<K, &'a Spanned<String>>, Error> {
-    let mut out = BTreeMap::new();
+    let mut out: BTreeMap<K, (&'a str, &'a Spanned<String>)> = BTreeMap::new();
     for (k, v) in map {
         let s = slot(k).ok_or_else(|| {
             let expected = match name {
@@ -239,9 +250,22 @@ fn table<'a, K: Ord>(
                 format!("[{name}]: '{k}' is not {expected}"),
             )
         })?;
-        out.insert(s, v);
+        // Keys differ in spelling (`1`, `01`, `+1`) but not in the slot they name.
+        if let Some((first, other)) = out.insert(s, (k, v)) {
+            let later = other.span().start.max(v.span().start);
+            let what = match name {
+                "keys" => "keyframe",
+                "strips" => "strip",
+                _ => "eyes pose",
+            };
+            return Err(at(
+                file,
+                Some(line_of(text, later)),
+                format!("[{name}]: '{first}' and '{k}' are the same {what}; give each once"),
+            ));
+        }
     }
-    Ok(out)
+    Ok(out.into_iter().map(|(s, (_, v))| (s, v)).collect())
 }
 
 /// `rel` joined to `dir`, if it is a relative path that stays inside `dir`.
@@ -390,6 +414,54 @@ mod tests {
         assert!(e.contains("avatar.toml:4:") && e.contains("colour"), "{e}");
         let text = "format = 1\nname = \"x\"\nsize = [0, 8]\n";
         assert!(parse(text, Path::new("pkg"), file).is_err());
+    }
+
+    #[test]
+    fn one_phone_or_file_given_twice_is_an_error_naming_the_line() {
+        // Found by the fuzz target `avatar_manifest`: the overrides came out in the order of
+        // their labels' spelling, so `Pau` sorted before `ay` and came back from the writer, as
+        // `pau`, after it. Found while fixing that: the same phone twice (`aa`, `AA1`) was kept
+        // twice, so a loaded avatar saved a manifest with a duplicate key, which does not parse;
+        // and `1` and `01` under `[keys]` silently dropped one of the two files.
+        let file = Path::new("pkg/avatar.toml");
+        let head = "format = 1\nname = \"x\"\nsize = [8, 8]\n";
+        let text = format!("{head}[phones]\nay = \"8>3\"\nPau = \"1\"\n");
+        let m = parse(&text, Path::new("pkg"), file).unwrap();
+        let phones: Vec<Phone> = m.phones.iter().map(|(p, _)| *p).collect();
+        assert_eq!(
+            phones,
+            [Phone::Ay, Phone::Pau],
+            "in phone order, not by spelling"
+        );
+        let written = write(&m.name, None, m.size, &m.phones, false);
+        assert_eq!(
+            parse(&written, Path::new("pkg"), file).unwrap().phones,
+            m.phones
+        );
+        let text = format!("{head}[phones]\naa = \"3\"\nAA1 = \"5\"\n");
+        let e = parse(&text, Path::new("pkg"), file)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "pkg/avatar.toml:6: [phones]: 'AA1' and 'aa' are both aa; give each phone once"
+        );
+        let text = format!("{head}[keys]\n1 = \"a.png\"\n01 = \"b.png\"\n");
+        let e = parse(&text, Path::new("pkg"), file)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "pkg/avatar.toml:6: [keys]: '01' and '1' are the same keyframe; give each once"
+        );
+        let text = format!("{head}[strips]\n\"+1-2\" = \"a.png\"\n1-2 = \"b.png\"\n");
+        let e = parse(&text, Path::new("pkg"), file)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("pkg/avatar.toml:6: [strips]: '+1-2' and '1-2'"),
+            "{e}"
+        );
     }
 
     #[test]
