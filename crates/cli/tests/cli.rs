@@ -142,6 +142,58 @@ fn output_to_a_file() {
 }
 
 #[test]
+fn output_through_a_link_or_into_a_fifo_replaces_neither() {
+    // Writing is atomic (a temporary file renamed into place) only for regular files: `-o
+    // /dev/null` once replaced /dev/null with a regular file. A FIFO stands in for it here.
+    use std::os::unix::fs::FileTypeExt;
+    let dir = std::env::temp_dir().join(format!("xsheet-cli-special-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let fifo = dir.join("out.fifo");
+    let ok = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(ok.success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).expect("read the fifo"))
+    };
+    let out = movie(&["--format", "tsv", "-o", &fifo.display().to_string()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = reader.join().expect("reader");
+    assert_eq!(
+        text.lines().count(),
+        75,
+        "header and 74 frames through the fifo"
+    );
+    let kind = std::fs::symlink_metadata(&fifo)
+        .expect("still there")
+        .file_type();
+    assert!(kind.is_fifo(), "the fifo was replaced: {kind:?}");
+
+    // A link is written through: the file it points to gets the output, the link stays.
+    let target = dir.join("target.tsv");
+    std::fs::write(&target, "old").expect("target");
+    let link = dir.join("link.tsv");
+    std::os::unix::fs::symlink(&target, &link).expect("symlink");
+    let out = movie(&["--format", "tsv", "-o", &link.display().to_string()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(std::fs::symlink_metadata(&link)
+        .expect("link")
+        .file_type()
+        .is_symlink());
+    let text = std::fs::read_to_string(&target).expect("target written");
+    assert_eq!(text.lines().count(), 75);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn conversion_round_trips_through_the_cli() {
     let dir = std::env::temp_dir().join(format!("xsheet-conv-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");

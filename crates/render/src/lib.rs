@@ -194,7 +194,22 @@ pub fn render(
 
 /// Runs `write` on a temporary file next to `path` (same extension, for ffmpeg), then renames
 /// it over `path`; on failure the temporary file is removed.
+/// A symbolic link is written through (the file it points to is replaced, the link stays);
+/// something there that is not a regular file (a device, a FIFO) is never replaced.
 fn atomically(path: &Path, write: impl FnOnce(&Path) -> Result<(), Error>) -> Result<(), Error> {
+    let resolved;
+    let path = if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
+        resolved = std::fs::canonicalize(path).map_err(|e| Error::from(e).in_file(path))?;
+        resolved.as_path()
+    } else {
+        path
+    };
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Err(Error::Config(format!(
+            "{}: there is something there that is not a regular file; not replacing it",
+            path.display()
+        )));
+    }
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
