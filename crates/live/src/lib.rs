@@ -282,15 +282,43 @@ pub fn list_devices() -> Result<Vec<DeviceInfo>> {
     Ok(out)
 }
 
-fn find_device(host: &cpal::Host, name: Option<&str>) -> Result<cpal::Device> {
+/// Which way a device goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Direction {
+    /// A capture device.
+    Input,
+    /// A playback device.
+    Output,
+}
+
+impl Direction {
+    fn word(self) -> &'static str {
+        match self {
+            Direction::Input => "input",
+            Direction::Output => "output",
+        }
+    }
+}
+
+/// The device named `name` (its id, else its description), or the default one.
+pub(crate) fn find_device(
+    host: &cpal::Host,
+    direction: Direction,
+    name: Option<&str>,
+) -> Result<cpal::Device> {
+    let word = direction.word();
     let Some(name) = name else {
-        return host
-            .default_input_device()
-            .ok_or_else(|| Error::Config("no default audio input device".into()));
+        let default = match direction {
+            Direction::Input => host.default_input_device(),
+            Direction::Output => host.default_output_device(),
+        };
+        return default.ok_or_else(|| Error::Config(format!("no default audio {word} device")));
     };
-    let devices = host
-        .input_devices()
-        .map_err(|e| cpal_error("listing audio input devices", e))?;
+    let listing = |e| cpal_error(&format!("listing audio {word} devices"), e);
+    let devices: Vec<cpal::Device> = match direction {
+        Direction::Input => host.input_devices().map_err(listing)?.collect(),
+        Direction::Output => host.output_devices().map_err(listing)?.collect(),
+    };
     let mut by_description = None;
     for d in devices {
         if d.id().is_ok_and(|i| i.id() == name) {
@@ -302,9 +330,68 @@ fn find_device(host: &cpal::Host, name: Option<&str>) -> Result<cpal::Device> {
     }
     by_description.ok_or_else(|| {
         Error::Config(format!(
-            "no audio input device named '{name}' (`xsheet devices` lists them)"
+            "no audio {word} device named '{name}' (`xsheet devices` lists them)"
         ))
     })
+}
+
+/// A device's name as `--device` takes it: its id, else what it calls itself.
+pub(crate) fn device_name(device: &cpal::Device) -> String {
+    device
+        .id()
+        .map(|i| i.id().to_owned())
+        .unwrap_or_else(|_| device.to_string())
+}
+
+/// What a stream was asked to be, over the device's default.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Wanted {
+    pub(crate) sample_rate: Option<u32>,
+    pub(crate) channels: Option<u16>,
+    pub(crate) sample_format: Option<SampleFormat>,
+    pub(crate) buffer_frames: Option<u32>,
+}
+
+/// The stream configuration: the device's default with what was asked for over it. A device
+/// with no default configuration still opens when everything is asked for; `no_default` names
+/// it otherwise.
+pub(crate) fn stream_config(
+    default: std::result::Result<cpal::SupportedStreamConfig, impl std::fmt::Display>,
+    wanted: Wanted,
+    no_default: impl FnOnce() -> String,
+) -> Result<(cpal::StreamConfig, SampleFormat)> {
+    let (mut config, mut format) = match default {
+        Ok(c) => (c.config(), c.sample_format()),
+        Err(e) => {
+            if wanted.sample_rate.is_none()
+                || wanted.channels.is_none()
+                || wanted.sample_format.is_none()
+            {
+                return Err(cpal_error(&no_default(), e));
+            }
+            (
+                cpal::StreamConfig {
+                    channels: 1,
+                    sample_rate: TARGET_RATE,
+                    buffer_size: cpal::BufferSize::Default,
+                },
+                SampleFormat::F32,
+            )
+        }
+    };
+    if let Some(r) = wanted.sample_rate {
+        config.sample_rate = r;
+    }
+    if let Some(c) = wanted.channels {
+        config.channels = c;
+    }
+    if let Some(f) = wanted.sample_format {
+        format = f;
+    }
+    if let Some(b) = wanted.buffer_frames {
+        config.buffer_size = cpal::BufferSize::Fixed(b);
+    }
+    Ok((config, format))
 }
 
 /// The capture chunk for `rate` Hz (about 10 ms, the resampler's input chunk) and its resampler.
@@ -381,45 +468,18 @@ impl LiveInput {
 
     fn open_device(config: &LiveConfig) -> Result<LiveInput> {
         let host = cpal::default_host();
-        let device = find_device(&host, config.device.as_deref())?;
-        let name = device
-            .id()
-            .map(|i| i.id().to_owned())
-            .unwrap_or_else(|_| device.to_string());
-        let (mut stream_config, mut format) = match device.default_input_config() {
-            Ok(c) => (c.config(), c.sample_format()),
-            Err(e) => {
-                if config.sample_rate.is_none()
-                    || config.channels.is_none()
-                    || config.sample_format.is_none()
-                {
-                    return Err(cpal_error(
-                        &format!("audio device '{name}': no default input configuration"),
-                        e,
-                    ));
-                }
-                (
-                    cpal::StreamConfig {
-                        channels: 1,
-                        sample_rate: TARGET_RATE,
-                        buffer_size: cpal::BufferSize::Default,
-                    },
-                    SampleFormat::F32,
-                )
-            }
-        };
-        if let Some(r) = config.sample_rate {
-            stream_config.sample_rate = r;
-        }
-        if let Some(c) = config.channels {
-            stream_config.channels = c;
-        }
-        if let Some(f) = config.sample_format {
-            format = f;
-        }
-        if let Some(b) = config.buffer_frames {
-            stream_config.buffer_size = cpal::BufferSize::Fixed(b);
-        }
+        let device = find_device(&host, Direction::Input, config.device.as_deref())?;
+        let name = device_name(&device);
+        let (stream_config, format) = stream_config(
+            device.default_input_config(),
+            Wanted {
+                sample_rate: config.sample_rate,
+                channels: config.channels,
+                sample_format: config.sample_format,
+                buffer_frames: config.buffer_frames,
+            },
+            || format!("audio device '{name}': no default input configuration"),
+        )?;
         let rate = stream_config.sample_rate;
         let channels = stream_config.channels;
         let (chunk_frames, resampler) = plan(rate, channels)?;

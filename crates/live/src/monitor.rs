@@ -20,7 +20,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use audioadapter_buffers::direct::InterleavedSlice;
-use cpal::traits::{DeviceTrait, HostTrait, StreamTrait};
+use cpal::traits::{DeviceTrait, StreamTrait};
 use cpal::{FromSample, Sample, SampleFormat};
 use crossbeam_queue::ArrayQueue;
 use rubato::{Fft, FixedSync, Resampler};
@@ -28,7 +28,7 @@ use xsheet_capture::{MAX_RATE, MIN_RATE, TARGET_RATE};
 use xsheet_core::{Error, Result};
 
 use crate::sink::{Failure, Shared};
-use crate::{cpal_error, Chunk16k};
+use crate::{cpal_error, device_name, find_device, stream_config, Chunk16k, Direction, Wanted};
 
 /// How to open the monitor's output device. `None` fields take the device's default.
 #[derive(Debug, Clone, PartialEq)]
@@ -304,31 +304,6 @@ impl std::fmt::Debug for Monitor {
     }
 }
 
-fn find_output(host: &cpal::Host, name: Option<&str>) -> Result<cpal::Device> {
-    let Some(name) = name else {
-        return host
-            .default_output_device()
-            .ok_or_else(|| Error::Config("no default audio output device".into()));
-    };
-    let devices = host
-        .output_devices()
-        .map_err(|e| cpal_error("listing audio output devices", e))?;
-    let mut by_description = None;
-    for d in devices {
-        if d.id().is_ok_and(|i| i.id() == name) {
-            return Ok(d);
-        }
-        if by_description.is_none() && d.description().is_ok_and(|desc| desc.name() == name) {
-            by_description = Some(d);
-        }
-    }
-    by_description.ok_or_else(|| {
-        Error::Config(format!(
-            "no audio output device named '{name}' (`xsheet devices` lists them)"
-        ))
-    })
-}
-
 impl Monitor {
     /// Opens the output device and starts it (playing silence until the first
     /// [`push`](Self::push)).
@@ -340,45 +315,18 @@ impl Monitor {
             )));
         }
         let host = cpal::default_host();
-        let device = find_output(&host, config.device.as_deref())?;
-        let name = device
-            .id()
-            .map(|i| i.id().to_owned())
-            .unwrap_or_else(|_| device.to_string());
-        let (mut sc, mut format) = match device.default_output_config() {
-            Ok(c) => (c.config(), c.sample_format()),
-            Err(e) => {
-                if config.sample_rate.is_none()
-                    || config.channels.is_none()
-                    || config.sample_format.is_none()
-                {
-                    return Err(cpal_error(
-                        &format!("audio output '{name}': no default output configuration"),
-                        e,
-                    ));
-                }
-                (
-                    cpal::StreamConfig {
-                        channels: 1,
-                        sample_rate: TARGET_RATE,
-                        buffer_size: cpal::BufferSize::Default,
-                    },
-                    SampleFormat::F32,
-                )
-            }
-        };
-        if let Some(r) = config.sample_rate {
-            sc.sample_rate = r;
-        }
-        if let Some(c) = config.channels {
-            sc.channels = c;
-        }
-        if let Some(f) = config.sample_format {
-            format = f;
-        }
-        if let Some(b) = config.buffer_frames {
-            sc.buffer_size = cpal::BufferSize::Fixed(b);
-        }
+        let device = find_device(&host, Direction::Output, config.device.as_deref())?;
+        let name = device_name(&device);
+        let (sc, format) = stream_config(
+            device.default_output_config(),
+            Wanted {
+                sample_rate: config.sample_rate,
+                channels: config.channels,
+                sample_format: config.sample_format,
+                buffer_frames: config.buffer_frames,
+            },
+            || format!("audio output '{name}': no default output configuration"),
+        )?;
         let rate = sc.sample_rate;
         if !(MIN_RATE..=MAX_RATE).contains(&rate) {
             return Err(Error::Config(format!(
