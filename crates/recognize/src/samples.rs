@@ -92,6 +92,8 @@ impl Samples<'_> {
 #[derive(Debug)]
 pub struct FileSamples {
     path: PathBuf,
+    /// The reader opened to check the header, taken by the first pass.
+    first: Option<WavSource>,
     /// The open reader of the second pass.
     source: Option<WavSource>,
     /// Decoded 16 kHz samples, from `held_start` on.
@@ -103,9 +105,10 @@ pub struct FileSamples {
 impl FileSamples {
     fn open(path: &Path) -> Result<FileSamples> {
         // Reads the header: a file that is no WAV, or not a readable one, fails here.
-        WavSource::open(path)?;
+        let first = WavSource::open(path)?;
         Ok(FileSamples {
             path: path.to_path_buf(),
+            first: Some(first),
             source: None,
             held: Vec::new(),
             held_start: 0,
@@ -114,7 +117,10 @@ impl FileSamples {
     }
 
     fn levels(&mut self) -> Result<Levels> {
-        let mut source = WavSource::open(&self.path)?;
+        let mut source = match self.first.take() {
+            Some(source) => source,
+            None => WavSource::open(&self.path)?,
+        };
         let mut levels = Levels {
             energies: Vec::with_capacity(source.info().output_len().div_ceil(160) as usize),
             peak: 0,
@@ -127,7 +133,7 @@ impl FileSamples {
             if source.read_chunk(&mut chunk)? == 0 {
                 break;
             }
-            for s in to_i16(&chunk) {
+            for s in xsheet_capture::to_i16(&chunk) {
                 levels.peak = levels.peak.max(s.unsigned_abs());
                 frame.push(s);
                 if frame.len() == vad::FRAME {
@@ -171,7 +177,7 @@ impl FileSamples {
             let skip = range
                 .start
                 .saturating_sub(self.held_start + self.held.len());
-            let samples = to_i16(&self.chunk);
+            let samples = xsheet_capture::to_i16(&self.chunk);
             let skip = skip.min(samples.len());
             if self.held.is_empty() {
                 self.held_start += skip;
@@ -182,10 +188,6 @@ impl FileSamples {
         let to = (range.end - self.held_start).min(self.held.len());
         Ok(&self.held[from.min(to)..to])
     }
-}
-
-fn to_i16(samples: &[f32]) -> Vec<i16> {
-    xsheet_capture::to_i16(samples)
 }
 
 #[cfg(test)]
