@@ -192,12 +192,14 @@ pub fn live(args: LiveArgs) -> Result<()> {
     }
     let stats = session.stop()?;
     eprintln!(
-        "xsheet live: {} frames; latency p50 {:.1} ms, p95 {:.1} ms, max {:.1} ms; {} overruns",
+        "xsheet live: {} frames; latency p50 {:.1} ms, p95 {:.1} ms, max {:.1} ms; {} overruns; \
+         {} frames sent ahead of their audio",
         stats.frames,
         stats.latency_p50_ms,
         stats.latency_p95_ms,
         stats.latency_max_ms,
-        stats.overruns
+        stats.overruns,
+        stats.ahead_of_audio
     );
     if stats.reconnects > 0 {
         eprintln!(

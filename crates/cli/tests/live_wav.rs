@@ -1,18 +1,16 @@
 //! The Rust example `crates/pipeline/examples/live_wav.rs` (a library session on a WAV at
 //! real-time pace) prints the same frames as `xsheet live --input` on the same WAV.
 //!
-//! What is deterministic between two real-time runs, and compared exactly here:
-//! - the number of frames, their numbers and times (round(duration × fps), in order);
-//! - the phones the recogniser commits: a paced file gives it the same 10 ms chunks every
-//!   time (the ALSA test asserts that too), so every frame that goes out *final* (decided by
-//!   the engine on committed phones with all its lookahead) is the same in both runs.
+//! A frame goes out once the recogniser has heard the audio up to its deadline (the capture
+//! clock is the audio heard), so everything a frame shows, and its provenance, depends on the
+//! audio only: a paced file gives the recogniser the same 10 ms chunks every time (the ALSA
+//! test asserts that too), and both runs print the same frames, compared exactly here, at
+//! D = 150 ms and at D = 400 ms (where most frames are final).
 //!
-//! What is not: a provisional or fallback frame is made from whatever the recogniser had
-//! committed and guessed when the frame's deadline passed, and which 10 ms chunk that is can
-//! change by one with scheduling jitter (a deadline that falls on a chunk boundary). Those
-//! frames are counted and the share that agrees is printed, not asserted. At D = 150 ms no
-//! frame of these fixtures is final (the engine's lookahead and the recogniser's 120 ms commit
-//! lag do not fit in D), so the run is repeated at D = 400 ms, where most are.
+//! The one exception is the wall clock's backstop: a frame whose audio is more than one frame
+//! late (a machine too loaded to keep up) goes out without it, and then is made from whatever
+//! had been heard. Both programs print how many frames they sent so; when either did, the
+//! frames are compared only where both are final, and the count is printed.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -23,13 +21,26 @@ fn root() -> PathBuf {
 
 /// Runs `cmd` (`what` says what it is), which must succeed: its standard output.
 fn stdout_of(cmd: &mut Command, what: &str) -> String {
+    output_of(cmd, what).0
+}
+
+/// Runs `cmd`, which must succeed: its standard output and standard error.
+fn output_of(cmd: &mut Command, what: &str) -> (String, String) {
     let out = cmd.output().expect(what);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{err}");
+    (String::from_utf8_lossy(&out.stdout).into_owned(), err)
+}
+
+/// The frames a run says it sent ahead of their audio (from its summary on standard error).
+fn ahead(stderr: &str) -> u64 {
+    stderr
+        .lines()
+        .find_map(|l| {
+            let (before, _) = l.split_once(" frames sent ahead of their audio")?;
+            before.rsplit(' ').next()?.parse().ok()
+        })
+        .unwrap_or_else(|| panic!("no count of frames sent ahead in: {stderr}"))
 }
 
 /// Builds the example (same profile as this test) and returns its path.
@@ -63,10 +74,11 @@ struct Line {
     provenance: String,
 }
 
-fn from_cli(wav: &str, delay_ms: &str) -> Vec<Line> {
+fn from_cli(wav: &str, delay_ms: &str) -> (Vec<Line>, u64) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_xsheet"));
     cmd.args(["live", "--input", wav, "--delay-ms", delay_ms]);
-    stdout_of(&mut cmd, "xsheet runs")
+    let (out, err) = output_of(&mut cmd, "xsheet runs");
+    let lines = out
         .lines()
         .map(|l| {
             let f: serde_json::Value = serde_json::from_str(l).expect("a JSON line");
@@ -87,17 +99,18 @@ fn from_cli(wav: &str, delay_ms: &str) -> Vec<Line> {
                 provenance: s("provenance"),
             }
         })
-        .collect()
+        .collect();
+    (lines, ahead(&err))
 }
 
-fn from_example(exe: &PathBuf, wav: &str, delay_ms: &str) -> Vec<Line> {
-    let text = stdout_of(Command::new(exe).args([wav, delay_ms]), "the example runs");
+fn from_example(exe: &PathBuf, wav: &str, delay_ms: &str) -> (Vec<Line>, u64) {
+    let (text, err) = output_of(Command::new(exe).args([wav, delay_ms]), "the example runs");
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
         Some("frame\ttime\tfrom\tto\toffset\tphone\teyes\temotion\tprovenance\tlatency_ms")
     );
-    lines
+    let frames = lines
         .map(|l| {
             let c: Vec<&str> = l.split('\t').collect();
             assert_eq!(c.len(), 10, "{l}");
@@ -117,7 +130,8 @@ fn from_example(exe: &PathBuf, wav: &str, delay_ms: &str) -> Vec<Line> {
                 provenance: c[8].to_owned(),
             }
         })
-        .collect()
+        .collect();
+    (frames, ahead(&err))
 }
 
 #[test]
@@ -125,27 +139,30 @@ fn the_library_example_prints_the_frames_of_xsheet_live() {
     let exe = example();
     let wav = root().join("fixtures/movie.wav").display().to_string();
     for (delay, min_final) in [("150", 0), ("400", 30)] {
-        let cli = from_cli(&wav, delay);
-        let lib = from_example(&exe, &wav, delay);
+        let (cli, cli_ahead) = from_cli(&wav, delay);
+        let (lib, lib_ahead) = from_example(&exe, &wav, delay);
         // movie.wav is 2.17 s: 65 frames at 30 fps.
         assert_eq!(cli.len(), 65, "D = {delay} ms");
         assert_eq!(lib.len(), cli.len(), "D = {delay} ms");
-        let (mut finals, mut guessed, mut guessed_same) = (0, 0, 0);
+        let finals = cli
+            .iter()
+            .zip(&lib)
+            .filter(|(a, b)| a.provenance == "final" && b.provenance == "final")
+            .count();
+        let same = cli.iter().zip(&lib).filter(|(a, b)| a == b).count();
+        eprintln!(
+            "D = {delay} ms: {same} of 65 frames the same, {finals} final in both; frames sent \
+             ahead of their audio: xsheet live {cli_ahead}, the example {lib_ahead}"
+        );
         for (i, (a, b)) in cli.iter().zip(&lib).enumerate() {
             assert_eq!((a.frame, b.frame), (i as u64, i as u64));
             assert!((a.time - b.time).abs() < 1e-6, "{a:?} {b:?}");
-            if a.provenance == "final" && b.provenance == "final" {
-                finals += 1;
-                assert_eq!(a, b, "D = {delay} ms: a final frame differs");
-            } else {
-                guessed += 1;
-                guessed_same += usize::from(a.picture == b.picture);
+            if cli_ahead == 0 && lib_ahead == 0
+                || a.provenance == "final" && b.provenance == "final"
+            {
+                assert_eq!(a, b, "D = {delay} ms: frame {i} differs");
             }
         }
-        eprintln!(
-            "D = {delay} ms: {finals} frames final in both and equal; {guessed_same} of the other \
-             {guessed} (provisional or fallback in one run) show the same"
-        );
         assert!(finals >= min_final, "D = {delay} ms: {finals} final");
     }
 }

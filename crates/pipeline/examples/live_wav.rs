@@ -55,12 +55,14 @@ fn main() -> Result<(), Box<dyn Error>> {
             })
     })?;
     eprintln!(
-        "{} frames; latency p50 {:.1} ms, p95 {:.1} ms, max {:.1} ms; {} overruns",
+        "{} frames; latency p50 {:.1} ms, p95 {:.1} ms, max {:.1} ms; {} overruns; \
+         {} frames sent ahead of their audio",
         stats.frames,
         stats.latency_p50_ms,
         stats.latency_p95_ms,
         stats.latency_max_ms,
-        stats.overruns
+        stats.overruns,
+        stats.ahead_of_audio
     );
     Ok(())
 }

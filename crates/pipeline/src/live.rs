@@ -20,11 +20,17 @@
 //! ([`Session::capture_delay`]: one chunk plus the resampler's) and the recogniser's lookahead
 //! ([`Session::lookahead`]), which decide how much of what goes out at D is final.
 //!
-//! **Clock.** For a device or a paced file, the capture clock is the newest audio's time plus
-//! the wall time since it was captured. For pushed samples it is the audio pushed so far: a
-//! caller pushing in real time gets real-time frames, one pushing a file at once gets the
-//! frames as fast as the recogniser goes, the same every time; once the input is finished the
-//! last frames (the last D of audio) go out at once.
+//! **Clock.** The capture clock is the audio heard so far: frame `n` goes out as soon as the
+//! recogniser has heard the audio up to `n / fps + D`, so what a frame shows depends on the
+//! audio only, never on scheduling, and a paced file gives the same frames in every run (and
+//! in `xsheet live`). For a device or a paced file the wall clock is the backstop: when the
+//! audio is late (a stalled device, a recogniser behind) by more than one frame, the frame
+//! goes out on the newest audio's time plus the wall time since it was captured, less that
+//! frame of grace, so no frame leaves later than `D` plus one frame plus one capture chunk.
+//! For pushed samples there is no backstop: a caller pushing in real time gets real-time
+//! frames, one pushing a file at once gets the frames as fast as the recogniser goes, the
+//! same every time; once the input is finished the last frames (the last D of audio) go out
+//! at once.
 //!
 //! **Real time.** A device callback (and [`Session::push`]) only fills preallocated chunks
 //! (`xsheet_live::CaptureSink`): no allocation, no lock, no waiting. Everything else runs on
@@ -252,6 +258,11 @@ pub struct LiveStats {
     /// Frames the engine decided only after their deadline (they went out provisional or as
     /// fallback).
     pub late_decisions: u64,
+    /// Frames the wall clock sent out before the audio up to their deadline had been heard
+    /// (it was more than one frame late: a stalled device, a recogniser behind). Every other
+    /// frame depends on the audio only, so two runs on the same paced file can differ in
+    /// these frames alone.
+    pub ahead_of_audio: u64,
     /// The committed phones, if [`LiveOptions::keep_cuts`].
     pub cuts: Vec<PhoneCut>,
     /// Frames that went out before [`Session::stop`] and were not taken with
@@ -366,6 +377,7 @@ impl Session {
             limit: limit_seconds.map(|s| (s * 16_000.0).round() as u64),
             keep_cuts,
             audio_clock,
+            grace: 1.0 / fps,
         };
         let thread_stop = Arc::clone(&stop);
         let thread = std::thread::Builder::new()
@@ -716,6 +728,9 @@ struct Params {
     keep_cuts: bool,
     /// The clock is the audio heard (pushed samples), not the wall clock.
     audio_clock: bool,
+    /// How late the audio may be before the wall clock sends frames out without it (one
+    /// frame), for a device or a paced file.
+    grace: f64,
 }
 
 /// The session thread's state.
@@ -745,14 +760,16 @@ impl Runner {
         }
     }
 
-    /// The capture clock now.
+    /// The capture clock now: the audio heard, held back by the wall clock only when the
+    /// audio is late (see the module's **Clock**).
     fn now(&self) -> f64 {
         let heard = self.heard_end as f64 / 16_000.0;
         if self.params.audio_clock {
             heard
         } else {
-            // The newest audio's time plus how long ago it was captured.
-            heard + self.last_at.elapsed().as_secs_f64()
+            // The newest audio's time plus how long ago it was captured, less the grace.
+            let wall = heard + self.last_at.elapsed().as_secs_f64() - self.params.grace;
+            heard.max(wall)
         }
     }
 
@@ -858,6 +875,12 @@ impl Runner {
             let now = self.now();
             due.clear();
             self.stream.emit_due(now, &mut |f, how| due.push((f, how)));
+            let heard = self.heard_end as f64 / 16_000.0;
+            let (fps, delay) = (self.params.fps, self.params.delay);
+            self.stats.ahead_of_audio += due
+                .iter()
+                .filter(|(f, _)| f64::from(f.index) / fps + delay > heard + 1e-9)
+                .count() as u64;
             self.emit(&due);
             if reached_limit {
                 break;

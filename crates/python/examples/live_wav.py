@@ -33,7 +33,8 @@ def main() -> int:
         stats = session.stop()
     print(f"{stats['frames']} frames; latency p50 {stats['latency_p50_ms']:.1f} ms, "
           f"p95 {stats['latency_p95_ms']:.1f} ms, max {stats['latency_max_ms']:.1f} ms; "
-          f"{stats['overruns']} overruns", file=sys.stderr)
+          f"{stats['overruns']} overruns; {stats['ahead_of_audio']} frames sent ahead of their audio",
+          file=sys.stderr)
     return 0
 
 

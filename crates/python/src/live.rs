@@ -135,8 +135,8 @@ impl PyLive {
     }
 
     /// Stops the session cleanly and returns what it did: `frames`, `audio_seconds`,
-    /// `overruns`, `latency_p50_ms`, `latency_p95_ms`, `latency_max_ms`, `late_decisions`, and
-    /// `unread` (frames that went out but were not taken). A second call raises.
+    /// `overruns`, `latency_p50_ms`, `latency_p95_ms`, `latency_max_ms`, `late_decisions`,
+    /// `ahead_of_audio` (frames the wall clock sent before their audio was heard), and `unread` (frames that went out but were not taken). A second call raises.
     fn stop<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         // Taken out first, so that the lock is not held while the session stops.
         let taken = errors::detached_locked(py, &self.session, "the live session", |s| {
@@ -153,6 +153,7 @@ impl PyLive {
         d.set_item("latency_p95_ms", stats.latency_p95_ms)?;
         d.set_item("latency_max_ms", stats.latency_max_ms)?;
         d.set_item("late_decisions", stats.late_decisions)?;
+        d.set_item("ahead_of_audio", stats.ahead_of_audio)?;
         let unread: Vec<PyLiveFrame> = stats
             .unread
             .iter()

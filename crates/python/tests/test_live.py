@@ -1,13 +1,15 @@
 """The live session from Python: an iterator of frames at delay D.
 
 The example (examples/live_wav.py, a WAV at real-time pace) against `xsheet live --input`, as
-crates/cli/tests/live_wav.rs checks the Rust example: the frames' count, numbers and times are
-exact, and so is every frame that went out *final* (decided on committed phones with all the
-lookahead: a paced file gives the recogniser the same 10 ms chunks every run). A provisional or
-fallback frame depends on which chunk had arrived when its deadline passed, which scheduling
-jitter can move by one: their agreement is printed, not asserted. At D = 150 ms no frame of the
-fixtures is final, so the run is repeated at D = 400 ms, where most are.
+crates/cli/tests/live_wav.rs checks the Rust example. A frame goes out once the audio up to its
+deadline has been heard, so it depends on the audio only (a paced file gives the recogniser the
+same 10 ms chunks every run): every frame, picture and provenance, is the same, at D = 150 ms and
+at D = 400 ms (where most are final). Only a frame the wall clock sent ahead of its audio (the
+machine more than one frame behind) may differ; both programs count those, and when either did,
+only the frames final in both are compared.
 """
+
+import re
 
 import json
 import subprocess
@@ -23,14 +25,21 @@ from conftest import FIXTURES, cli
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "live_wav.py"
 
 
+def ahead(stderr):
+    found = re.search(r"(\d+) frames sent ahead of their audio", stderr)
+    assert found, stderr
+    return int(found.group(1))
+
+
 def from_cli(wav, delay_ms):
-    out = cli("live", "--input", wav, "--delay-ms", delay_ms).stdout.decode()
+    done = cli("live", "--input", wav, "--delay-ms", delay_ms)
+    out = done.stdout.decode()
     rows = []
     for line in out.splitlines():
         f = json.loads(line)
         assert isinstance(f["latency_ms"], (int, float))
         rows.append((f["frame"], f["time"], (f["from"], f["to"], f["offset"], f["phone"], f["eyes"], f["emotion"]), f["provenance"]))
-    return rows
+    return rows, ahead(done.stderr.decode())
 
 
 def from_example(wav, delay_ms):
@@ -46,20 +55,21 @@ def from_example(wav, delay_ms):
         emotion = None if c[7] == "-" else c[7]
         rows.append((int(c[0]), float(c[1]), (int(c[2]), int(c[3]), int(c[4]), c[5], c[6], emotion), c[8]))
     assert "latency p50" in done.stderr
-    return rows
+    return rows, ahead(done.stderr)
 
 
 @pytest.mark.parametrize("delay_ms", [150, 400])
 def test_the_python_example_prints_the_frames_of_xsheet_live(delay_ms):
     wav = FIXTURES / "movie.wav"
-    ours, theirs = from_example(wav, delay_ms), from_cli(wav, delay_ms)
+    (ours, ours_ahead), (theirs, theirs_ahead) = from_example(wav, delay_ms), from_cli(wav, delay_ms)
     assert [(n, round(t, 6)) for n, t, _, _ in ours] == [(n, round(t, 6)) for n, t, _, _ in theirs]
     both_final = [(a, b) for a, b in zip(ours, theirs) if a[3] == "final" and b[3] == "final"]
-    for a, b in both_final:
-        assert a[2] == b[2], f"final frame {a[0]} differs: {a} vs {b}"
-    same = sum(a[2] == b[2] for a, b in zip(ours, theirs))
-    print(f"\nD = {delay_ms} ms: {len(ours)} frames, {len(both_final)} final in both (equal), "
-          f"{same}/{len(ours)} pictures equal in all")
+    same = sum(a[2:] == b[2:] for a, b in zip(ours, theirs))
+    print(f"\nD = {delay_ms} ms: {same}/{len(ours)} frames the same, {len(both_final)} final in both; "
+          f"sent ahead of their audio: example {ours_ahead}, xsheet live {theirs_ahead}")
+    compared = zip(ours, theirs) if ours_ahead == 0 and theirs_ahead == 0 else both_final
+    for a, b in compared:
+        assert a[2:] == b[2:], f"frame {a[0]} differs: {a} vs {b}"
     if delay_ms == 400:
         assert len(both_final) > len(ours) // 2
 
