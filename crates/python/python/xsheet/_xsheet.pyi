@@ -252,7 +252,7 @@ class Live:
     def finish_input(self) -> None:
         """No more samples: the last frames go out and the iterator ends."""
     def stop(self) -> dict:
-        """Stops the session; its statistics (frames, overruns, latency p50/p95/max, unread)."""
+        """Stops the session; its statistics (frames, overruns, latency p50/p95/max, ahead_of_audio, unread)."""
     @property
     def output_delay(self) -> float:
         """D, in seconds."""
