@@ -10,62 +10,18 @@
 //! Needs `godot3-server` on PATH (Debian's 3.2.3, installed by tools/setup); without it the test
 //! says so and passes without running.
 
-use std::path::{Path, PathBuf};
+mod rhubarb_common;
+
+use std::ffi::OsStr;
+use std::path::PathBuf;
 use std::process::Command;
 
+use rhubarb_common::{copy_dir, have, json_cues, preston_blair, root};
 use serde_json::Value;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("mkdir");
-    for entry in std::fs::read_dir(from).expect("read_dir") {
-        let entry = entry.expect("entry");
-        let target = to.join(entry.file_name());
-        if entry.file_type().expect("type").is_dir() {
-            copy_dir(&entry.path(), &target);
-        } else {
-            std::fs::copy(entry.path(), &target).expect("copy");
-        }
-    }
-}
-
-/// (time, shape) of each TSV line.
-fn tsv_lines(text: &str) -> Vec<(f64, String)> {
-    text.lines()
-        .map(|line| {
-            let (time, shape) = line.split_once('\t').expect("time TAB shape");
-            (time.parse().expect("time"), shape.to_string())
-        })
-        .collect()
-}
-
-/// The mouth texture the plugin picks for a Rhubarb shape: the Preston Blair name of its
-/// `get_prestonblair_mouthtexture` (and of Rhubarb's README table).
-fn preston_blair(shape: &str) -> &'static str {
-    match shape {
-        "A" => "MBP",
-        "B" => "etc",
-        "C" => "E",
-        "D" => "AI",
-        "E" => "O",
-        "F" => "U",
-        "G" => "FV",
-        "H" => "L",
-        "X" => "rest",
-        other => panic!("not a Rhubarb shape: {other}"),
-    }
-}
 
 #[test]
 fn godot_plugin_runs_xsheet_and_reads_its_tsv() {
-    if Command::new("godot3-server")
-        .arg("--version")
-        .output()
-        .is_err()
-    {
+    if !have("godot3-server", "--version") {
         eprintln!(
             "SKIPPED: godot3-server is not installed (apt-get install godot3-server; tools/setup does)"
         );
@@ -141,30 +97,41 @@ fn godot_plugin_runs_xsheet_and_reads_its_tsv() {
         let stem = sound.file_stem().expect("stem").to_string_lossy();
         // The TSV the plugin's run of our binary left, complete (it appears only when written).
         let tsv = std::fs::read_to_string(out.join(format!("{stem}.tsv"))).expect("plugin's TSV");
-        // Our own run with the plugin's arguments gives the same file.
-        let ours = Command::new(&exe)
-            .args(["-o", "/dev/stdout"])
-            .arg(sound)
-            .args(["-r", "pocketSphinx", "-f", "tsv", "--extendedShapes", "GHX"])
-            .output()
-            .expect("run rhubarb");
-        assert!(ours.status.success());
+        // Our cues, from our own run with the plugin's options, in JSON: the TSV's lines are
+        // their starts, then the end of the last one with the closed mouth (X).
+        let cues = json_cues(
+            &exe,
+            &[
+                sound.as_os_str(),
+                OsStr::new("-r"),
+                OsStr::new("pocketSphinx"),
+                OsStr::new("--extendedShapes"),
+                OsStr::new("GHX"),
+            ],
+        );
+        assert!(cues.len() > 2, "{cues:?}");
+        let mut want: Vec<(f64, &str)> = cues.iter().map(|c| (c.start, c.shape.as_str())).collect();
+        want.push((cues.last().expect("a cue").end, "X"));
+        // The plugin keyed every line of the file (the closed mouth at the end included).
+        let keys = got["keys"].as_array().expect("keys");
         assert_eq!(
-            String::from_utf8_lossy(&ours.stdout),
-            tsv,
-            "{}",
+            keys.len(),
+            want.len(),
+            "{}: {keys:?}\n{tsv}",
             sound.display()
         );
-        let want = tsv_lines(&tsv);
-        assert!(want.len() > 2, "{tsv}");
-        // The plugin keyed every line (the last one, the closed mouth at the end, included).
-        let keys = got["keys"].as_array().expect("keys");
-        assert_eq!(keys.len(), want.len(), "{}: {keys:?}", sound.display());
         for (key, (time, shape)) in keys.iter().zip(&want) {
             let key_time = key[0].as_f64().expect("key time");
             // Animation key times are 32-bit floats in Godot 3.
-            assert!((key_time - time).abs() < 1e-4, "{key:?} vs {time} {shape}");
-            assert_eq!(key[1].as_str(), Some(preston_blair(shape)), "{key:?} vs {shape}");
+            assert!(
+                (key_time - time).abs() < 1e-4,
+                "{key:?} vs {time} {shape}\n{tsv}"
+            );
+            assert_eq!(
+                key[1].as_str(),
+                Some(preston_blair(shape)),
+                "{key:?} vs {shape}"
+            );
         }
         compared += keys.len();
     }
