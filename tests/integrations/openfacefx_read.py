@@ -34,12 +34,11 @@ def read(job):
         intervals, duration = importers.parse_moho_dat(text, job["fps"])
     else:
         raise ValueError(f"{path}: detected as {fmt}")
-    track, warnings = importers.import_cues(path, fps=job.get("fps"))
+    _track, warnings = importers.import_cues(path, fps=job.get("fps"))
     return {
         "format": fmt,
         "intervals": [[s, e, shape] for s, e, shape in intervals],
         "duration": duration,
-        "track_frames": int(track.num_frames) if hasattr(track, "num_frames") else None,
         "warnings": warnings,
     }
 
