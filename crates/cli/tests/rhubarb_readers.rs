@@ -27,6 +27,7 @@ mod rhubarb_common;
 use std::ffi::{OsStr, OsString};
 use std::path::PathBuf;
 use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 use rhubarb_common::{json_cues, preston_blair, root, Cue, SENTENCES};
@@ -81,8 +82,19 @@ struct Outputs {
     cues: Vec<Vec<Cue>>,
 }
 
+/// Called by each test when it is done with the files: the second one removes them.
+fn done() {
+    static DONE: AtomicUsize = AtomicUsize::new(0);
+    if DONE.fetch_add(1, Ordering::SeqCst) == 1 {
+        if let Some(out) = OUTPUTS.get() {
+            let _ = std::fs::remove_dir_all(&out.dir);
+        }
+    }
+}
+
+static OUTPUTS: OnceLock<Outputs> = OnceLock::new();
+
 fn outputs() -> &'static Outputs {
-    static OUTPUTS: OnceLock<Outputs> = OnceLock::new();
     OUTPUTS.get_or_init(write_outputs)
 }
 
@@ -181,6 +193,7 @@ fn openfacefx_reads_every_format() {
             "SKIPPED: no OpenFaceFX venv at {} (tools/install-openfacefx makes it; tools/setup runs it)",
             python.display()
         );
+        done();
         return;
     }
     let Outputs { dir, jobs, cues } = outputs();
@@ -290,12 +303,14 @@ fn openfacefx_reads_every_format() {
         *compared.entry(key).or_default() += intervals.len();
     }
     eprintln!("OpenFaceFX read, per format, cues compared: {compared:?}");
+    done();
 }
 
 #[test]
 fn blender_lipsync_importer_reads_our_dat() {
     if !rhubarb_common::have("blender", "--version") {
         eprintln!("SKIPPED: blender is not installed (apt-get install blender; tools/setup does)");
+        done();
         return;
     }
     let Outputs { dir, jobs, cues } = outputs();
@@ -369,4 +384,5 @@ fn blender_lipsync_importer_reads_our_dat() {
         "LipSync Importer: {compared} DAT rows of {} files read",
         dat.len()
     );
+    done();
 }
