@@ -1,26 +1,38 @@
 //! Every output format of the Rhubarb drop-in read by readers that are not ours.
 //!
 //! 1. A third-party library's own importers:
-//! OpenFaceFX (PyPI `openfacefx` 0.24.0, MIT; installed in a venv of its own by
-//! tools/install-openfacefx, not vendored), whose `openfacefx.importers` parses Rhubarb's TSV,
-//! XML and JSON and Moho's switch data (.dat). tests/integrations/openfacefx_read.py (ours) calls
-//! them as its `import` command does (detect_format, then parse_rhubarb_tsv / _xml / _json or
-//! parse_moho_dat, then import_cues). This test checks what they read against our cues, read
-//! by us from our JSON: TSV, XML and JSON to the centisecond, DAT at its frame rate (frame
-//! `1 + trunc(fps × t)`, the earliest cue of a frame kept, the closed mouth at the end, as
-//! docs/RHUBARB.md §2.4 says of Rhubarb), in letters and in Preston Blair names.
+//!    OpenFaceFX (PyPI `openfacefx` 0.24.0, MIT; installed in a venv of its own by
+//!    tools/install-openfacefx, not vendored), whose `openfacefx.importers` parses Rhubarb's TSV,
+//!    XML and JSON and Moho's switch data (.dat). tests/integrations/openfacefx_read.py (ours) calls
+//!    them as its `import` command does (detect_format, then parse_rhubarb_tsv / _xml / _json or
+//!    parse_moho_dat, then import_cues). This test checks what they read against our cues, read
+//!    by us from our JSON: TSV, XML and JSON to the centisecond, DAT at its frame rate (frame
+//!    `1 + trunc(fps × t)`, the earliest cue of a frame kept, the closed mouth at the end, as
+//!    docs/RHUBARB.md §2.4 says of Rhubarb), in letters and in Preston Blair names.
 //!
 //!    Needs the venv's python: `$XSHEET_OPENFACEFX_PYTHON`, else
 //!    `${XSHEET_TOOLS:-${XDG_DATA_HOME:-$HOME/.local/share}/xsheet}/openfacefx-venv/bin/python`
 //!    (tools/setup runs tools/install-openfacefx).
+//!
 //! 2. The DAT files read by a Blender add-on made for them: "LipSync Importer & Blinker"
 //!    (blender-addons-contrib, GPL-2.0-or-later; vendored unchanged in
 //!    tests/integrations/blender_lipsync_importer), in Debian's Blender 3.4.1, headless, through
 //!    tests/integrations/blender_lipsync_importer_drive.py (ours; it says what it has to work
 //!    around: the add-on predates Blender 2.80's API). Needs `blender`.
 //!
-//! Each test says so and passes without running when what it needs is missing. Both read the
-//! same files, written once.
+//! 3. The XML files read by Rhubarb's own "Import Rhubarb.cs", its script for Magix Vegas
+//!    (extras/MagixVegas in Rhubarb 1.14.0, MIT; vendored unchanged in
+//!    tests/integrations/rhubarb_vegas), compiled and run with Mono. Vegas itself is proprietary
+//!    and Windows-only: tests/integrations/vegas_drive/ScriptPortal.Vegas.cs (ours) stands in for
+//!    the few host calls the script makes and only records them; VegasDrive.cs (ours) fills the
+//!    script's Config as its dialog would and calls its import. The script reads the XML with
+//!    System.Xml (`//mouthCue`, invariant-culture `start`/`end`, `//soundFile`) and adds one
+//!    video event per cue, showing the mouth image named after the cue's shape, and the sound on
+//!    an audio track. Needs `mcs` and `mono` (Debian's mono-mcs, with the System.Windows.Forms
+//!    and System.Design assemblies and libgdiplus that the script and its Bitmap use).
+//!
+//! Each test says so and passes without running when what it needs is missing (tools/setup
+//! installs all of it). All read the same files, written once.
 
 mod rhubarb_common;
 
@@ -30,7 +42,7 @@ use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
-use rhubarb_common::{json_cues, preston_blair, root, Cue, SENTENCES};
+use rhubarb_common::{have, json_cues, preston_blair, root, Cue, SENTENCES};
 use serde_json::Value;
 
 fn python() -> PathBuf {
@@ -78,14 +90,16 @@ fn dat_rows(cues: &[Cue], fps: f64) -> Vec<(i64, String)> {
 /// The files both tests read, written once, and our cues per sound.
 struct Outputs {
     dir: PathBuf,
+    /// Per sound: the input and its options (`-d dialog`).
+    sounds: Vec<Vec<OsString>>,
     jobs: Vec<Job>,
     cues: Vec<Vec<Cue>>,
 }
 
-/// Called by each test when it is done with the files: the second one removes them.
+/// Called by each test when it is done with the files: the last of the three removes them.
 fn done() {
     static DONE: AtomicUsize = AtomicUsize::new(0);
-    if DONE.fetch_add(1, Ordering::SeqCst) == 1 {
+    if DONE.fetch_add(1, Ordering::SeqCst) == 2 {
         if let Some(out) = OUTPUTS.get() {
             let _ = std::fs::remove_dir_all(&out.dir);
         }
@@ -182,7 +196,12 @@ fn write_outputs() -> Outputs {
         .map(|c| c.into_inner().expect("lock").expect("cues"))
         .collect();
 
-    Outputs { dir, jobs, cues }
+    Outputs {
+        dir,
+        sounds,
+        jobs,
+        cues,
+    }
 }
 
 #[test]
@@ -196,7 +215,9 @@ fn openfacefx_reads_every_format() {
         done();
         return;
     }
-    let Outputs { dir, jobs, cues } = outputs();
+    let Outputs {
+        dir, jobs, cues, ..
+    } = outputs();
     let list = Value::from(
         jobs.iter()
             .map(|j| {
@@ -308,12 +329,14 @@ fn openfacefx_reads_every_format() {
 
 #[test]
 fn blender_lipsync_importer_reads_our_dat() {
-    if !rhubarb_common::have("blender", "--version") {
+    if !have("blender", "--version") {
         eprintln!("SKIPPED: blender is not installed (apt-get install blender; tools/setup does)");
         done();
         return;
     }
-    let Outputs { dir, jobs, cues } = outputs();
+    let Outputs {
+        dir, jobs, cues, ..
+    } = outputs();
     let dat: Vec<&Job> = jobs.iter().filter(|j| j.dat.is_some()).collect();
     // One shape key per name the file may hold.
     let letters = ["A", "B", "C", "D", "E", "F", "G", "H", "X"];
@@ -383,6 +406,94 @@ fn blender_lipsync_importer_reads_our_dat() {
     eprintln!(
         "LipSync Importer: {compared} DAT rows of {} files read",
         dat.len()
+    );
+    done();
+}
+
+#[test]
+fn vegas_script_reads_our_xml() {
+    if !have("mcs", "--version") || !have("mono", "--version") {
+        eprintln!("SKIPPED: mcs or mono is not installed (apt-get install mono-mcs libmono-system-windows-forms4.0-cil libmono-system-design4.0-cil libgdiplus; tools/setup does)");
+        done();
+        return;
+    }
+    let Outputs {
+        dir,
+        sounds,
+        jobs,
+        cues,
+    } = outputs();
+    std::fs::create_dir_all(dir.join("images")).expect("mkdir");
+    let integrations = root().join("tests/integrations");
+    let exe_cs = dir.join("VegasDrive.exe");
+    let compile = Command::new("mcs")
+        .arg(format!("-out:{}", exe_cs.display()))
+        .args([
+            "-r:System.Xml.dll",
+            "-r:System.Drawing.dll",
+            "-r:System.Windows.Forms.dll",
+            // The script's own reference (Import Rhubarb.cs.config).
+            "-r:System.Design.dll",
+        ])
+        .arg(integrations.join("vegas_drive/ScriptPortal.Vegas.cs"))
+        .arg(integrations.join("vegas_drive/VegasDrive.cs"))
+        .arg(integrations.join("rhubarb_vegas/Import Rhubarb.cs"))
+        .output()
+        .expect("run mcs");
+    assert!(
+        compile.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&compile.stdout),
+        String::from_utf8_lossy(&compile.stderr)
+    );
+
+    let images = dir.join("images");
+    let mut compared = 0;
+    let xml: Vec<&Job> = jobs
+        .iter()
+        .filter(|j| j.file.extension().is_some_and(|e| e == "xml"))
+        .collect();
+    for job in &xml {
+        let args = &sounds[job.sound];
+        let want = &cues[job.sound];
+        let import = Command::new("mono")
+            .arg(&exe_cs)
+            .arg(&job.file)
+            .arg(&images)
+            .output()
+            .expect("run mono");
+        let said = String::from_utf8_lossy(&import.stdout).into_owned();
+        assert!(
+            import.status.success(),
+            "{said}{}",
+            String::from_utf8_lossy(&import.stderr)
+        );
+        let lines: Vec<Vec<&str>> = said.lines().map(|l| l.splitn(4, ' ').collect()).collect();
+        let video: Vec<&Vec<&str>> = lines.iter().filter(|l| l[0] == "video").collect();
+        assert_eq!(video.len(), want.len(), "{args:?}: {said}");
+        for (event, cue) in video.iter().zip(want) {
+            let start: f64 = event[1].parse().expect("start");
+            let length: f64 = event[2].parse().expect("length");
+            assert!((start - cue.start).abs() < 1e-9, "{event:?} vs {cue:?}");
+            assert!(
+                (start + length - cue.end).abs() < 1e-9,
+                "{event:?} vs {cue:?}"
+            );
+            let image = images.join(format!("mouth-{}.png", cue.shape));
+            assert_eq!(event[3], image.display().to_string(), "{cue:?}");
+        }
+        compared += video.len();
+        // The sound track holds the recording named by the XML's soundFile: the input, as given
+        // (it is absolute here).
+        let audio: Vec<&Vec<&str>> = lines.iter().filter(|l| l[0] == "audio").collect();
+        assert_eq!(audio.len(), 1, "{said}");
+        assert_eq!(audio[0][1], "0");
+        assert_eq!(audio[0][2..].join(" "), args[0].to_string_lossy(), "{said}");
+        assert!(said.contains("size 4 3 100\n"), "{said}");
+    }
+    eprintln!(
+        "Vegas script: {compared} XML cues of {} runs read as video events",
+        xml.len()
     );
     done();
 }

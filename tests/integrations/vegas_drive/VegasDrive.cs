@@ -1,6 +1,6 @@
 // Runs the import of Rhubarb's "Import Rhubarb.cs" (Magix Vegas script, vendored unchanged in
 // tests/integrations/rhubarb_vegas) on a Rhubarb XML file, with ScriptPortal.Vegas.cs standing in
-// for Vegas. Run by crates/cli/tests/rhubarb_vegas.rs:
+// for Vegas. Run by crates/cli/tests/rhubarb_readers.rs:
 //
 //     mono VegasDrive.exe <result.xml> <folder for the mouth images>
 //
