@@ -12,7 +12,7 @@ namespace ScriptPortal.Vegas {
 	// A time on the timeline, kept in seconds (Vegas keeps it in its own units).
 	public class Timecode {
 		public readonly double Seconds;
-		// Vegas's constructor takes nanoseconds... in 100 ns steps; the script only passes 0.
+		// Here a long counts 100 ns steps (the script only ever passes 0).
 		public Timecode(long nanos) { Seconds = nanos / 1e7; }
 		private Timecode(double seconds, bool _) { Seconds = seconds; }
 		public static Timecode FromSeconds(double seconds) { return new Timecode(seconds, true); }
