@@ -2,6 +2,7 @@
 //! `--machineReadable` events of Rhubarb's README, recorded below; the four formats; launched
 //! from another working directory with a bare environment; Ogg and WAV of one recording.
 
+use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -258,6 +259,49 @@ fn ogg_and_wav_give_the_same_cues() {
         same * 10 >= wav.len() * 9,
         "{same} of {} centiseconds agree",
         wav.len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `-o` through a link writes the link's target (the link stays a link), and `-o` naming
+/// something that is not a regular file (here a FIFO, as `/dev/stdout` is) is written into,
+/// never replaced by a file: integrations hand over both.
+#[test]
+fn output_through_a_link_and_into_a_fifo() {
+    let dir = rhubarb_dir("links");
+    std::fs::copy(root().join("fixtures/love.wav"), dir.join("love.wav")).expect("copy");
+    std::fs::write(dir.join("real.tsv"), "old").expect("write");
+    std::os::unix::fs::symlink("real.tsv", dir.join("link.tsv")).expect("link");
+    let out = run(&dir, &["-q", "-o", "link.tsv", "love.wav"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta = std::fs::symlink_metadata(dir.join("link.tsv")).expect("link");
+    assert!(meta.file_type().is_symlink(), "the link was replaced");
+    let written = std::fs::read_to_string(dir.join("real.tsv")).expect("target");
+    assert!(written.starts_with("0.00\tX\n"), "{written}");
+
+    let fifo = dir.join("cues.fifo");
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(made.success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).expect("read the FIFO"))
+    };
+    let out = run(&dir, &["-q", "-o", "cues.fifo", "love.wav"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let through_fifo = reader.join().expect("reader");
+    assert_eq!(through_fifo, written, "the FIFO got the cues the file got");
+    let meta = std::fs::symlink_metadata(&fifo).expect("fifo");
+    assert!(
+        meta.file_type().is_fifo(),
+        "the FIFO was replaced by a file"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -97,8 +97,28 @@ fn read_dialog(path: &str) -> Result<String, String> {
 
 /// Writes the result to `path` through a temporary file beside it, renamed into place, so that a
 /// program polling for the file (the Godot 3 plugin does) never reads half of it.
+/// Writes `-o`'s file through a temporary file beside it, renamed into place, so that a failed
+/// run leaves the old file whole. A link is written through (its target replaced), and
+/// something there that is not a regular file (`/dev/stdout`, a FIFO, a device) is written
+/// into as Rhubarb writes it, never replaced.
 fn write_file(path: &str, bytes: &[u8]) -> Result<(), String> {
-    let target = PathBuf::from(path);
+    let mut target = PathBuf::from(path);
+    if std::fs::symlink_metadata(&target).is_ok_and(|m| m.file_type().is_symlink()) {
+        target = std::fs::canonicalize(&target)
+            .map_err(|e| format!("Could not write {path}: it is a link to nowhere.\n{e}"))?;
+    }
+    if let Ok(m) = std::fs::metadata(&target) {
+        if m.is_dir() {
+            return Err(format!("Could not write {path}: it is a folder."));
+        }
+        if !m.is_file() {
+            return std::fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .and_then(|mut f| std::io::Write::write_all(&mut f, bytes))
+                .map_err(|e| format!("Could not write {path}.\n{e}"));
+        }
+    }
     let name = target
         .file_name()
         .ok_or_else(|| format!("{path} is not a file name."))?;
