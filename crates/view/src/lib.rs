@@ -72,8 +72,14 @@ use xsheet_core::{Animation, Error, Frame, Key, Location, STRIP_LEN};
 use xsheet_render::Drawer;
 pub use xsheet_render::{DrawOptions, Idle, IdleKind};
 
+pub mod devtools;
+
 /// The page, embedded.
 const PAGE: &str = include_str!("page.html");
+
+/// The drawing code of the page (`/draw.js`): an avatar's pictures loaded from a server, and
+/// frame messages drawn on a canvas as [`Drawer::draw`] draws them. The chat's page uses it too.
+pub const DRAW_JS: &str = include_str!("draw.js");
 
 /// How the view is served.
 #[derive(Debug, Clone)]
@@ -176,11 +182,30 @@ impl FrameSender {
 /// How a frame looks beyond its mouth: the eyes/brows layer and the idle motion, as the
 /// offline renderer draws it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Look {
+pub struct Look {
     /// The name of the pose drawn (one the avatar has).
-    pose: &'static str,
+    pub pose: &'static str,
     /// The idle motion that shows.
-    idle: Option<IdleShown>,
+    pub idle: Option<IdleShown>,
+}
+
+/// The look of a frame of `avatar` at `fps`, from the render crate's [`Drawer`]: what the page
+/// is told to draw over the mouth.
+pub fn look(avatar: &Avatar, fps: f64, draw: DrawOptions, frame: &Frame) -> Look {
+    let drawer = Drawer::new(avatar, fps, draw);
+    let pose = drawer.pose(frame);
+    // The renderer falls back to the open eyes for a pose the avatar lacks.
+    let pose = if avatar.pose(pose).is_some() {
+        pose.name()
+    } else {
+        "open"
+    };
+    let (_, height) = avatar.size();
+    let idle = drawer.idle_at(frame).map(|idle| IdleShown {
+        idle,
+        lift_px: idle.lift_px(&draw, height),
+    });
+    Look { pose, idle }
 }
 
 /// An idle motion as the page is told to draw it.
@@ -195,20 +220,7 @@ pub struct IdleShown {
 impl Shared {
     /// The look of a frame, from the render crate's [`Drawer`].
     fn look(&self, frame: &Frame) -> Look {
-        let drawer = Drawer::new(&self.avatar, self.fps, self.draw);
-        let pose = drawer.pose(frame);
-        // The renderer falls back to the open eyes for a pose the avatar lacks.
-        let pose = if self.avatar.pose(pose).is_some() {
-            pose.name()
-        } else {
-            "open"
-        };
-        let (_, height) = self.avatar.size();
-        let idle = drawer.idle_at(frame).map(|idle| IdleShown {
-            idle,
-            lift_px: idle.lift_px(&self.draw, height),
-        });
-        Look { pose, idle }
+        look(&self.avatar, self.fps, self.draw, frame)
     }
 }
 
@@ -228,6 +240,18 @@ fn ms(d: f64) -> f64 {
 
 /// The JSON message of one frame.
 fn frame_message(frame: &Frame, fps: f64, due: Duration, now: Duration, look: &Look) -> String {
+    frame_json(frame, fps, due, now, look).to_string()
+}
+
+/// The JSON of one frame, as the page draws it (the fields are described in the crate's
+/// documentation): due at `due` on a stream clock that reads `now`.
+pub fn frame_json(
+    frame: &Frame,
+    fps: f64,
+    due: Duration,
+    now: Duration,
+    look: &Look,
+) -> serde_json::Value {
     let due_ms = due.as_secs_f64() * 1000.0;
     let lead_ms = due_ms - now.as_secs_f64() * 1000.0;
     let idle = look.idle.map(|shown| {
@@ -250,7 +274,6 @@ fn frame_message(frame: &Frame, fps: f64, due: Duration, now: Duration, look: &L
         "due_ms": ms(due_ms),
         "lead_ms": ms(lead_ms),
     })
-    .to_string()
 }
 
 /// The JSON hello a page gets when it connects.
@@ -365,8 +388,26 @@ fn io(e: std::io::Error) -> Error {
     }
 }
 
-/// Encodes every picture of the avatar as PNG, by its path on the server.
-fn encode_avatar(avatar: &Avatar) -> Result<HashMap<String, Vec<u8>>, Error> {
+/// The description of an avatar the page loads (`avatar.json`): its name, size, the fps, the
+/// strip length and the poses it has.
+pub fn avatar_info(avatar: &Avatar, fps: f64) -> serde_json::Value {
+    let (w, h) = avatar.size();
+    let poses: Vec<&str> = Pose::all()
+        .filter(|p| avatar.pose(*p).is_some())
+        .map(|p| p.name())
+        .collect();
+    serde_json::json!({
+        "name": avatar.name(),
+        "size": [w, h],
+        "fps": fps,
+        "strip_len": STRIP_LEN,
+        "poses": poses,
+    })
+}
+
+/// Encodes every picture of the avatar as PNG, by its path on the server (`key/1.png`,
+/// `strip/1-2.png`, `eyes/open.png`, …), as [`DRAW_JS`] loads them.
+pub fn encode_avatar(avatar: &Avatar) -> Result<HashMap<String, Vec<u8>>, Error> {
     let mut files = HashMap::new();
     for k in Key::all() {
         files.insert(
@@ -412,19 +453,7 @@ pub fn serve(config: ViewConfig) -> Result<ViewServer, Error> {
         )));
     }
     let avatar = &config.avatar;
-    let (w, h) = avatar.size();
-    let poses: Vec<&str> = Pose::all()
-        .filter(|p| avatar.pose(*p).is_some())
-        .map(|p| p.name())
-        .collect();
-    let info = serde_json::json!({
-        "name": avatar.name(),
-        "size": [w, h],
-        "fps": config.fps,
-        "strip_len": STRIP_LEN,
-        "poses": poses,
-    })
-    .to_string();
+    let info = avatar_info(avatar, config.fps).to_string();
     let files = encode_avatar(avatar)?;
     let listener = std::net::TcpListener::bind(config.bind).map_err(io)?;
     listener.set_nonblocking(true).map_err(io)?;
@@ -477,6 +506,7 @@ pub fn serve(config: ViewConfig) -> Result<ViewServer, Error> {
                 };
                 let router = Router::new()
                     .route("/", get(page))
+                    .route("/draw.js", get(draw_js))
                     .route("/avatar.json", get(avatar_json))
                     .route("/key/{file}", get(key_file))
                     .route("/strip/{file}", get(strip_file))
@@ -510,6 +540,14 @@ pub fn serve(config: ViewConfig) -> Result<ViewServer, Error> {
 
 async fn page() -> Html<&'static str> {
     Html(PAGE)
+}
+
+async fn draw_js() -> Response {
+    (
+        [(header::CONTENT_TYPE, "text/javascript; charset=utf-8")],
+        DRAW_JS,
+    )
+        .into_response()
 }
 
 async fn avatar_json(State(app): State<Arc<App>>) -> Response {

@@ -5,9 +5,7 @@
 //!
 //! Skipped, with a message, when no `chromium` is installed (`XSHEET_CHROMIUM` names another).
 
-use std::net::TcpStream;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -15,197 +13,39 @@ use serde_json::{json, Value};
 use xsheet_avatar::Avatar;
 use xsheet_core::{Eyes, Frame, Key, Phone};
 use xsheet_render::{DrawOptions, Drawer, IdleKind};
+use xsheet_view::devtools::{find_chromium, max_diff, Browser, Cdp};
 use xsheet_view::{play_paced, serve, FrameSender, ViewConfig, ViewServer};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn find_chromium() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("XSHEET_CHROMIUM") {
-        return Some(PathBuf::from(p));
-    }
-    let path = std::env::var_os("PATH")?;
-    for dir in std::env::split_paths(&path) {
-        for name in ["chromium", "chromium-browser"] {
-            let p = dir.join(name);
-            if p.is_file() {
-                return Some(p);
-            }
-        }
-    }
-    None
+/// What the tests read of the page.
+trait ViewPage {
+    /// `window.xsheetView`, parsed (null before the page has set it).
+    fn view_state(&mut self) -> Value;
+    /// The canvas's pixels.
+    fn view_canvas(&mut self) -> image::RgbaImage;
+    /// A screenshot, saved.
+    fn shot(&mut self, path: &Path) -> image::RgbaImage;
+    /// A JavaScript expression's value.
+    fn value(&mut self, expression: &str) -> Value;
 }
 
-/// The browser process and its profile folder, both gone on drop.
-struct Browser {
-    child: Child,
-    dir: PathBuf,
-}
-
-impl Drop for Browser {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-        let _ = std::fs::remove_dir_all(&self.dir);
-    }
-}
-
-fn launch(exe: &Path, dir: &Path) -> (Browser, u16, String) {
-    let profile = dir.join("profile");
-    std::fs::create_dir_all(&profile).expect("profile dir");
-    let child = Command::new(exe)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--no-first-run",
-            // Keep timers at full rate: the page schedules every frame with setTimeout.
-            "--disable-background-timer-throttling",
-            "--disable-renderer-backgrounding",
-            "--remote-debugging-port=0",
-        ])
-        .arg(format!("--user-data-dir={}", profile.display()))
-        .arg("about:blank")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("start chromium");
-    let browser = Browser {
-        child,
-        dir: profile.clone(),
-    };
-    let file = profile.join("DevToolsActivePort");
-    let deadline = Instant::now() + Duration::from_secs(30);
-    loop {
-        if let Ok(text) = std::fs::read_to_string(&file) {
-            let mut lines = text.lines();
-            if let (Some(port), Some(path)) = (lines.next(), lines.next()) {
-                if let Ok(port) = port.trim().parse::<u16>() {
-                    return (browser, port, path.trim().to_string());
-                }
-            }
-        }
-        assert!(
-            Instant::now() < deadline,
-            "chromium wrote no DevToolsActivePort"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-/// A DevTools Protocol client on the browser's socket, in flat session mode.
-struct Cdp {
-    ws: tungstenite::WebSocket<TcpStream>,
-    next: u64,
-    session: Option<String>,
-}
-
-impl Cdp {
-    fn connect(port: u16, path: &str) -> Cdp {
-        let stream = TcpStream::connect(("127.0.0.1", port)).expect("connect devtools");
-        stream
-            .set_read_timeout(Some(Duration::from_secs(30)))
-            .expect("timeout");
-        let url = format!("ws://127.0.0.1:{port}{path}");
-        let (ws, _) = tungstenite::client(url.as_str(), stream).expect("devtools handshake");
-        Cdp {
-            ws,
-            next: 1,
-            session: None,
-        }
-    }
-
-    fn call(&mut self, method: &str, params: Value) -> Value {
-        let id = self.next;
-        self.next += 1;
-        let mut msg = json!({ "id": id, "method": method, "params": params });
-        if let Some(s) = &self.session {
-            msg["sessionId"] = json!(s);
-        }
-        self.ws
-            .send(tungstenite::Message::Text(msg.to_string().into()))
-            .expect("send to devtools");
-        loop {
-            let reply = self.ws.read().expect("read from devtools");
-            let tungstenite::Message::Text(text) = reply else {
-                continue;
-            };
-            let v: Value = serde_json::from_str(text.as_str()).expect("devtools json");
-            if v["id"] == json!(id) {
-                assert!(v.get("error").is_none(), "{method}: {}", v["error"]);
-                return v["result"].clone();
-            }
-        }
-    }
-
-    /// `JSON.stringify(window.xsheetView)`, parsed (null before the page has set it).
+impl ViewPage for Cdp {
     fn view_state(&mut self) -> Value {
-        let r = self.call(
-            "Runtime.evaluate",
-            json!({ "expression": "JSON.stringify(window.xsheetView || null)", "returnByValue": true }),
-        );
-        let text = r["result"]["value"].as_str().unwrap_or("null").to_string();
-        serde_json::from_str(&text).unwrap_or(Value::Null)
+        self.json("window.xsheetView").unwrap_or(Value::Null)
     }
-
-    /// A JavaScript expression's value, as JSON.
-    fn eval(&mut self, expression: &str) -> Value {
-        let r = self.call(
-            "Runtime.evaluate",
-            json!({ "expression": expression, "returnByValue": true }),
-        );
-        r["result"]["value"].clone()
+    fn view_canvas(&mut self) -> image::RgbaImage {
+        self.canvas("document.getElementById('view')")
+            .expect("read the canvas")
     }
-
-    /// The canvas's pixels, read back as PNG.
-    fn canvas(&mut self) -> image::RgbaImage {
-        let url = self.eval("document.getElementById('view').toDataURL('image/png')");
-        let url = url.as_str().expect("a data URL");
-        let data = url.split_once(',').map_or("", |(_, d)| d);
-        image::load_from_memory(&base64(data))
-            .expect("decode canvas")
-            .to_rgba8()
+    fn shot(&mut self, path: &Path) -> image::RgbaImage {
+        self.screenshot(path).expect("screenshot")
     }
-
-    fn screenshot(&mut self, path: &Path) -> image::RgbaImage {
-        let r = self.call("Page.captureScreenshot", json!({ "format": "png" }));
-        let bytes = base64(r["data"].as_str().expect("screenshot data"));
-        std::fs::write(path, &bytes).expect("write screenshot");
-        image::load_from_memory(&bytes)
-            .expect("decode screenshot")
-            .to_rgba8()
+    fn value(&mut self, expression: &str) -> Value {
+        self.eval(expression).expect("evaluate")
     }
-}
-
-/// Standard base64, padding allowed.
-fn base64(text: &str) -> Vec<u8> {
-    let value = |c: u8| -> Option<u32> {
-        Some(match c {
-            b'A'..=b'Z' => c - b'A',
-            b'a'..=b'z' => c - b'a' + 26,
-            b'0'..=b'9' => c - b'0' + 52,
-            b'+' => 62,
-            b'/' => 63,
-            _ => return None,
-        } as u32)
-    };
-    let mut out = Vec::with_capacity(text.len() * 3 / 4);
-    let (mut acc, mut bits) = (0u32, 0u32);
-    for v in text.bytes().filter_map(value) {
-        acc = (acc << 6) | v;
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-            acc &= (1 << bits) - 1;
-        }
-    }
-    out
 }
 
 fn num(v: &Value, field: &str) -> i64 {
@@ -233,17 +73,6 @@ fn idle_name(kind: IdleKind) -> &'static str {
         IdleKind::GlanceRight => "glance_right",
         IdleKind::Shrug => "shrug",
     }
-}
-
-/// The largest difference of any channel of any pixel.
-fn max_diff(a: &image::RgbaImage, b: &image::RgbaImage) -> u8 {
-    assert_eq!(a.dimensions(), b.dimensions());
-    a.as_raw()
-        .iter()
-        .zip(b.as_raw())
-        .map(|(x, y)| x.abs_diff(*y))
-        .max()
-        .unwrap_or(0)
 }
 
 /// Pushes one frame due now, waits until the page has drawn it, and returns the page's state.
@@ -281,12 +110,6 @@ fn find_idle(server: &ViewServer, from: u32, kind: IdleKind) -> Frame {
         }
     }
     best.map(|(_, f)| f).expect("an idle motion of that kind")
-}
-
-#[test]
-fn base64_decodes() {
-    assert_eq!(base64("aGVsbG8="), b"hello");
-    assert_eq!(base64("aGk="), b"hi");
 }
 
 #[test]
@@ -346,25 +169,10 @@ fn the_page_keeps_up_in_headless_chromium() {
             .map_or(0, |d| d.as_nanos())
     ));
     std::fs::create_dir_all(&tmp).expect("temp dir");
-    let (_browser, port, path) = launch(&exe, &tmp);
-    let mut cdp = Cdp::connect(port, &path);
-    let target = cdp.call("Target.createTarget", json!({ "url": "about:blank" }));
-    let target_id = target["targetId"].as_str().expect("targetId").to_string();
-    let attached = cdp.call(
-        "Target.attachToTarget",
-        json!({ "targetId": target_id, "flatten": true }),
-    );
-    cdp.session = Some(
-        attached["sessionId"]
-            .as_str()
-            .expect("sessionId")
-            .to_string(),
-    );
-    cdp.call(
-        "Emulation.setDeviceMetricsOverride",
-        json!({ "width": 480, "height": 340, "deviceScaleFactor": 1, "mobile": false }),
-    );
-    cdp.call("Page.navigate", json!({ "url": server.url() }));
+    let browser = Browser::launch(&exe, &tmp).expect("start chromium");
+    let mut cdp = browser
+        .open(&server.url(), 480, 340)
+        .expect("open the page");
 
     let deadline = Instant::now() + Duration::from_secs(30);
     loop {
@@ -375,11 +183,11 @@ fn the_page_keeps_up_in_headless_chromium() {
         assert!(Instant::now() < deadline, "page never got ready: {s}");
         std::thread::sleep(Duration::from_millis(50));
     }
-    let shot_start = cdp.screenshot(&tmp.join("start.png"));
+    let shot_start = cdp.shot(&tmp.join("start.png"));
     // D is shown as soon as the page is connected.
     let s = cdp.view_state();
     assert_eq!(s["delayDMs"].as_f64(), Some(150.0), "{s}");
-    let shown_d = cdp.eval("document.getElementById('s-d').textContent");
+    let shown_d = cdp.value("document.getElementById('s-d').textContent");
     assert_eq!(shown_d, json!("150 ms"));
 
     let sender = server.sender();
@@ -407,10 +215,10 @@ fn the_page_keeps_up_in_headless_chromium() {
         max_raw_lag = max_raw_lag.max(sent - drawn);
         samples += 1;
         if shot_mid.is_none() && drawn >= speech_mid {
-            shot_mid = Some((drawn, cdp.screenshot(&tmp.join("mid.png"))));
+            shot_mid = Some((drawn, cdp.shot(&tmp.join("mid.png"))));
         }
         if shot_idle.is_none() && s["lastIdle"]["frame"].as_i64() == Some(drawn) {
-            cdp.screenshot(&tmp.join("idle-live.png"));
+            cdp.shot(&tmp.join("idle-live.png"));
             shot_idle = Some(s["lastIdle"].clone());
         }
         std::thread::sleep(Duration::from_millis(20));
@@ -439,7 +247,7 @@ fn the_page_keeps_up_in_headless_chromium() {
     let (mid_frame, shot_mid) = shot_mid.expect("a screenshot mid-stream");
     assert_eq!(shot_mid.dimensions(), shot_start.dimensions());
     // Only the canvas counts (the numbers under it change anyway).
-    let rect = cdp.eval(
+    let rect = cdp.value(
         "(() => { const r = document.getElementById('view').getBoundingClientRect(); \
          return [r.left, r.top, r.width, r.height]; })()",
     );
@@ -505,11 +313,11 @@ fn the_page_keeps_up_in_headless_chromium() {
             json!(drawer.pose(&frame).name()),
             "{name}: {s}"
         );
-        let canvas = cdp.canvas();
+        let canvas = cdp.view_canvas();
         let rendered = drawer.draw(&frame);
         let diff = max_diff(&canvas, &rendered);
         let shot = tmp.join(format!("{name}.png"));
-        cdp.screenshot(&shot);
+        cdp.shot(&shot);
         canvas
             .save(tmp.join(format!("{name}-canvas.png")))
             .expect("save canvas");
