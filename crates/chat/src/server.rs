@@ -884,9 +884,9 @@ fn submit(
             }
             other => other,
         };
-        (id, (p.avatar.clone(), work))
+        (id, (p.name.clone(), p.avatar.clone(), work))
     };
-    let (avatar, work) = avatar;
+    let (name, avatar, work) = avatar;
     let rules = hub.rules_for(&avatar);
     let rx = hub.speakers.submit(Job { work, rules }).map_err(|_| {
         refuse(
@@ -902,9 +902,10 @@ fn submit(
     );
     let hub = hub.clone();
     let room = room.to_string();
+    let speaker = (name, avatar);
     tokio::spawn(async move {
         match rx.await {
-            Ok(Ok(spoken)) => deliver(&hub, &room, pid, id, kind, shown_text, spoken),
+            Ok(Ok(spoken)) => deliver(&hub, &room, pid, id, kind, shown_text, speaker, spoken),
             Ok(Err(e)) => {
                 hub.counters.errors.fetch_add(1, Ordering::Relaxed);
                 tell(
@@ -951,23 +952,28 @@ fn deliver(
     id: u64,
     kind: &'static str,
     shown_text: Option<String>,
+    speaker: (String, String),
     spoken: Spoken,
 ) {
     let now_ms = hub.now_ms();
     let lead_ms = hub.lead.as_secs_f64() * 1000.0;
     let length_ms = spoken.animation.duration * 1000.0;
-    let (name, avatar_name, start_ms) = {
+    let (name, avatar_name) = speaker;
+    let start_ms = {
         let mut rooms = hub.rooms();
-        let Some(p) = rooms
+        match rooms
             .get_mut(room)
             .and_then(|r| r.participants.get_mut(&pid))
-        else {
-            return;
-        };
-        // One speech after another on the same avatar.
-        let start_ms = (now_ms + lead_ms).max(p.busy_until_ms);
-        p.busy_until_ms = start_ms + length_ms;
-        (p.name.clone(), p.avatar.clone(), start_ms)
+        {
+            Some(p) => {
+                // One speech after another on the same avatar.
+                let start_ms = (now_ms + lead_ms).max(p.busy_until_ms);
+                p.busy_until_ms = start_ms + length_ms;
+                start_ms
+            }
+            // The speaker has left: what they said still goes to the room.
+            None => now_ms + lead_ms,
+        }
     };
     let Some(assets) = hub.avatars.get(&avatar_name) else {
         return;
