@@ -1298,9 +1298,14 @@ async fn session(hub: Arc<Hub>, mut socket: WebSocket) {
                 }
                 Some(Ok(_)) => {}
                 Some(Err(e)) => {
-                    // Too big, not UTF-8, a broken frame: tungstenite has already given up on
-                    // the connection; the error may still reach the page.
-                    answer(&hub, &mut socket, fatal("bad_frame", format!("broken frame: {e}"))).await;
+                    // Too big, not UTF-8, a broken frame, or the page went away without a
+                    // close. Only an error that can still be told to the page counts as one.
+                    let text = error_text("bad_frame", &format!("broken frame: {e}"));
+                    if socket.send(Message::Text(text.into())).await.is_ok() {
+                        hub.counters.errors.fetch_add(1, Ordering::Relaxed);
+                        hub.counters.closed.fetch_add(1, Ordering::Relaxed);
+                        let _ = socket.send(Message::Close(None)).await;
+                    }
                     break;
                 }
                 None => break,
