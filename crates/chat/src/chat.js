@@ -285,6 +285,23 @@ async function toggleRecording() {
   }
 }
 
+// Makes the room named in the form; its token fills the form and the page's link, to share.
+async function makeRoom() {
+  const reply = await fetch("/api/rooms", {
+    method: "POST",
+    headers: { "Content-Type": "application/json" },
+    body: JSON.stringify({ name: $("room").value }),
+  });
+  const body = await reply.json().catch(() => ({}));
+  if (!reply.ok) {
+    showError("room", body.error || ("no room: " + reply.status));
+    return;
+  }
+  $("token").value = body.token;
+  location.hash = "room=" + encodeURIComponent(body.room) + "&token=" + body.token;
+  $("share").textContent = "Share this link to let others in: " + location.href;
+}
+
 window.xsheetChatApi = { enter, say, sendVoice, encodeWav, to16k };
 
 async function start() {
@@ -310,6 +327,7 @@ async function start() {
     if (t.trim() && say(t)) $("text").value = "";
   });
   $("record").addEventListener("click", toggleRecording);
+  $("new-room").addEventListener("click", makeRoom);
   state.ready = true;
 }
 

@@ -137,7 +137,12 @@ impl Default for ChatConfig {
             lead: Duration::from_millis(500),
             workers: 1,
             rules: xsheet_rules::Config::default(),
-            ears: xsheet_pipeline::EarsOptions::default(),
+            // A voice message's own text is taken as it is (not checked against what Whisper
+            // hears): the speaker knows what they said.
+            ears: xsheet_pipeline::EarsOptions {
+                no_check: true,
+                ..xsheet_pipeline::EarsOptions::default()
+            },
             open_rooms: true,
             idle: true,
         }

@@ -394,6 +394,13 @@ pub fn serve(config: ChatConfig) -> Result<ChatServer, ChatError> {
             config.engines.join(", ")
         )));
     }
+    // Each engine's first voice, to load the engine on every worker before the first message.
+    let mut warm: Vec<(String, String)> = Vec::new();
+    for v in &voices {
+        if !warm.iter().any(|(e, _)| *e == v.engine) {
+            warm.push((v.engine.clone(), v.voice.clone()));
+        }
+    }
     let mut avatar_names: Vec<&String> = avatars.keys().collect();
     avatar_names.sort();
     let l = &config.limits;
@@ -438,7 +445,12 @@ pub fn serve(config: ChatConfig) -> Result<ChatServer, ChatError> {
         voices,
         lists,
         rooms: Mutex::new(HashMap::new()),
-        speakers: Speakers::start(config.workers, config.limits.queue, config.ears.clone()),
+        speakers: Speakers::start(
+            config.workers,
+            config.limits.queue,
+            config.ears.clone(),
+            warm,
+        ),
         counters: Counters::default(),
         stop: stop_rx.clone(),
     });

@@ -66,15 +66,21 @@ pub(crate) struct Busy;
 
 impl Speakers {
     /// `workers` threads (at least one) behind a queue of `queue` jobs.
-    pub fn start(workers: usize, queue: usize, ears: EarsOptions) -> Speakers {
+    pub fn start(
+        workers: usize,
+        queue: usize,
+        ears: EarsOptions,
+        warm: Vec<(String, String)>,
+    ) -> Speakers {
         let (tx, rx) = crossbeam_channel::bounded::<(Job, Reply)>(queue.max(1));
         let threads = (0..workers.max(1))
             .filter_map(|i| {
                 let rx = rx.clone();
                 let ears = ears.clone();
+                let warm = warm.clone();
                 std::thread::Builder::new()
                     .name(format!("xsheet-chat-speech-{i}"))
-                    .spawn(move || worker(rx, ears))
+                    .spawn(move || worker(rx, ears, warm))
                     .ok()
             })
             .collect();
@@ -107,9 +113,29 @@ impl Drop for Speakers {
     }
 }
 
-fn worker(rx: crossbeam_channel::Receiver<(Job, Reply)>, ears: EarsOptions) {
+/// A worker: first it loads each engine and its aligner by saying a word with one of its voices
+/// (`warm`: engine and voice), so that the first message is not slower than the rest; then it
+/// takes jobs until the queue closes.
+fn worker(
+    rx: crossbeam_channel::Receiver<(Job, Reply)>,
+    ears: EarsOptions,
+    warm: Vec<(String, String)>,
+) {
     let mut engines: HashMap<String, Box<dyn Engine>> = HashMap::new();
     let mut syncer: Option<Syncer> = None;
+    for (engine, voice) in warm {
+        let job = Job {
+            work: Work::Say {
+                text: "Hello.".to_string(),
+                engine: engine.clone(),
+                voice,
+            },
+            rules: Config::default(),
+        };
+        if let Err(e) = run(job, &mut engines, &mut syncer, &ears) {
+            eprintln!("warning: chat: the {engine} engine did not warm up: {e}");
+        }
+    }
     while let Ok((job, reply)) = rx.recv() {
         let result = run(job, &mut engines, &mut syncer, &ears);
         let _ = reply.send(result);

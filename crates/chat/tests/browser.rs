@@ -64,7 +64,9 @@ fn two_pages_play_a_message_in_sync() {
     std::fs::create_dir_all(&tmp).expect("temp dir");
     let browser = Browser::launch(&exe, &tmp).expect("start chromium");
     let mut pages = Vec::new();
-    for name in ["Ann", "Bob"] {
+    // Bob's name is markup: it must show as text.
+    let bob = "<b>Bob</b> &amp; <img src=x>";
+    for name in ["Ann", bob] {
         let mut cdp = browser.open(&url, 800, 700).expect("open a page");
         wait_for(
             &mut cdp,
@@ -232,6 +234,103 @@ fn two_pages_play_a_message_in_sync() {
         assert_eq!(shown, json!(text), "{who}");
     }
 
+    // Everything shown is text: Bob's name is in the captions as he wrote it, and no element
+    // came of it.
+    for cdp in pages.iter_mut() {
+        let captions = cdp
+            .json("Array.from(document.querySelectorAll('figcaption')).map((c) => c.textContent)")
+            .expect("captions");
+        assert!(
+            captions.as_array().is_some_and(|c| c
+                .iter()
+                .any(|t| t.as_str().is_some_and(|t| t.starts_with(bob)))),
+            "{captions}"
+        );
+        let markup = cdp
+            .json("document.querySelectorAll('#people b, #people img, #log b, #log img').length")
+            .expect("eval");
+        assert_eq!(markup, json!(0));
+    }
+
+    // Bob sends a voice message: the page encodes samples (the fixture love.wav) as WAV and
+    // uploads it with its text; the server aligns it, and it plays on both pages.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let audio = xsheet_capture::read_all_16k(root.join("fixtures/love.wav")).expect("love.wav");
+    let samples: Vec<String> = audio.samples.iter().map(|s| format!("{s:.5}")).collect();
+    let answer = pages[1]
+        .eval(&format!(
+            "(async () => {{ const api = window.xsheetChatApi; \
+               const wav = api.encodeWav(api.to16k(new Float32Array([{}]), 16000), 16000); \
+               return await api.sendVoice(wav, 'I love <love> you'); }})()",
+            samples.join(",")
+        ))
+        .expect("upload");
+    println!("voice upload: {answer}");
+    assert_eq!(answer["status"], json!(202), "{answer}");
+    let bob_id = pages[1].json("window.xsheetChat.you").expect("eval");
+    for (who, cdp) in ["Ann", "Bob"].iter().zip(pages.iter_mut()) {
+        let m = wait_for(
+            cdp,
+            "the voice message arrives",
+            "window.xsheetChat.messages[1]",
+            90,
+        );
+        assert_eq!(m["kind"], json!("voice"), "{who}: {m}");
+        assert_eq!(m["from"], bob_id, "{who}: {m}");
+        assert_eq!(m["text"], json!("I love <love> you"), "{who}: {m}");
+        let vid = m["id"].as_u64().expect("id");
+        let frames = m["frames"].as_u64().expect("frames");
+        wait_for(
+            cdp,
+            "every frame of the voice message drawn",
+            &format!("window.xsheetChat.perMsg[{vid}].drawn === {frames}"),
+            30,
+        );
+        let audio = wait_for(
+            cdp,
+            "the voice plays",
+            &format!("window.xsheetChat.audio[{vid}].started && window.xsheetChat.audio[{vid}]"),
+            10,
+        );
+        let per = cdp
+            .json(&format!("window.xsheetChat.perMsg[{vid}]"))
+            .expect("eval");
+        println!("{who}: voice message {vid}: audio {audio}; frames {per}");
+        assert_eq!(audio["late"], json!(false), "{who}");
+        assert!(
+            per["minLeadMs"].as_f64().unwrap_or(-1.0) > 0.0,
+            "{who}: {per}"
+        );
+        let animation = server.message_frames("lobby", vid).expect("frames");
+        assert_eq!(animation.frames.len() as u64, frames);
+        assert!(
+            animation
+                .words
+                .iter()
+                .any(|w| w.word.eq_ignore_ascii_case("love")),
+            "{:?}",
+            animation.words
+        );
+        let samples = cdp
+            .json(&format!(
+                "window.xsheetChat.samples.filter((s) => s.msg === {vid})"
+            ))
+            .expect("samples");
+        let mut compared = 0;
+        for sample in samples.as_array().cloned().unwrap_or_default() {
+            let i = sample["frame"].as_u64().expect("frame") as usize;
+            let frame = animation.frames[i];
+            let diff = max_diff(
+                &png(sample["png"].as_str().unwrap_or("")),
+                &drawer.draw(&frame),
+            );
+            assert!(diff <= 2, "{who}: voice frame {i} differs by {diff}");
+            compared += 1;
+        }
+        println!("{who}: {compared} sampled frames of the voice message equal Drawer::draw");
+        assert!(compared >= 2, "{who}");
+    }
+
     // Between messages both avatars idle, drawn as the renderer draws the server's idle frames.
     for (who, cdp) in ["Ann", "Bob"].iter().zip(pages.iter_mut()) {
         let s = wait_for(
@@ -275,6 +374,6 @@ fn two_pages_play_a_message_in_sync() {
     }
     let stats = server.stats();
     println!("server: {stats:?}");
-    assert_eq!(stats.messages, 1);
+    assert_eq!(stats.messages, 2);
     assert_eq!(stats.connected, 2);
 }

@@ -15,6 +15,7 @@ use xsheet::{Alphabet, Cuts};
 use xsheet_pipeline::Synced;
 
 mod audio;
+mod chat;
 mod live;
 mod models;
 mod rhubarb;
@@ -83,6 +84,9 @@ enum Command {
     Say(say::SayArgs),
     /// List the speech engines' installed voices.
     Voices,
+    /// A chat in the browser: rooms where every message is spoken and lip-synced on the
+    /// speaker's avatar (loopback unless --allow-remote).
+    Chat(chat::ChatArgs),
     /// Rhubarb Lip Sync 1.14's command line (`xsheet rhubarb --help`); also what this binary
     /// does when it is called `rhubarb`.
     #[command(disable_help_flag = true)]
@@ -267,6 +271,7 @@ fn main() -> ExitCode {
         Command::Models(args) => models::models(args),
         Command::Say(args) => say::say(args),
         Command::Voices => say::voices(),
+        Command::Chat(args) => chat::chat(args),
         Command::Rhubarb { args } => {
             return ExitCode::from(rhubarb::main("xsheet rhubarb".into(), args))
         }
