@@ -917,7 +917,18 @@ fn submit(
     let speaker = (name, avatar);
     tokio::spawn(async move {
         match rx.await {
-            Ok(Ok(spoken)) => deliver(&hub, &room, pid, id, kind, shown_text, speaker, spoken),
+            Ok(Ok(spoken)) => deliver(
+                &hub,
+                Accepted {
+                    room,
+                    pid,
+                    id,
+                    kind,
+                    shown_text,
+                    speaker,
+                },
+                spoken,
+            ),
             Ok(Err(e)) => {
                 hub.counters.errors.fetch_add(1, Ordering::Relaxed);
                 tell(
@@ -955,18 +966,30 @@ fn frame_text(
     v.to_string()
 }
 
-/// Sends a spoken message and its frames to every page of the room, and keeps it in the
-/// history.
-fn deliver(
-    hub: &Hub,
-    room: &str,
+/// A message accepted for speaking: where it goes, and who said it.
+#[derive(Debug)]
+struct Accepted {
+    room: String,
     pid: u32,
     id: u64,
     kind: &'static str,
     shown_text: Option<String>,
+    /// The speaker's name and avatar when they sent it.
     speaker: (String, String),
-    spoken: Spoken,
-) {
+}
+
+/// Sends a spoken message and its frames to every page of the room, and keeps it in the
+/// history.
+fn deliver(hub: &Hub, m: Accepted, spoken: Spoken) {
+    let Accepted {
+        room,
+        pid,
+        id,
+        kind,
+        shown_text,
+        speaker,
+    } = m;
+    let room = room.as_str();
     let now_ms = hub.now_ms();
     let lead_ms = hub.lead.as_secs_f64() * 1000.0;
     let length_ms = spoken.animation.duration * 1000.0;

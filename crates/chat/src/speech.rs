@@ -148,7 +148,7 @@ fn run(
     syncer: &mut Option<Syncer>,
     ears: &EarsOptions,
 ) -> Result<Spoken, String> {
-    let (samples, cuts, words, mut warnings) = match job.work {
+    let (samples, cuts, words, warnings) = match job.work {
         Work::Say {
             text,
             engine,
@@ -205,10 +205,7 @@ fn run(
     };
     let cuts = with_tail(cuts);
     let animation = xsheet_rules::animate(&cuts, &job.rules).map_err(|e| e.to_string())?;
-    let wav = wav_bytes(&samples).map_err(|e| {
-        warnings.push(e.clone());
-        e
-    })?;
+    let wav = wav_bytes(&samples)?;
     Ok(Spoken {
         wav,
         duration: samples.len() as f64 / 16_000.0,

@@ -66,7 +66,7 @@ fn chat_server_child() {
     let mut line = String::new();
     while std::io::stdin()
         .read_line(&mut line)
-        .map_or(false, |n| n > 0)
+        .is_ok_and(|n| n > 0)
     {
         line.clear();
     }

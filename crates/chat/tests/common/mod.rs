@@ -95,7 +95,7 @@ impl Client {
                 panic!("the server closed before a {kind}; kept {kept:?}");
             };
             if v["type"] == kind {
-                kept.extend(self.seen.drain(..));
+                kept.append(&mut self.seen);
                 self.seen = kept;
                 return v;
             }
