@@ -64,10 +64,7 @@ fn chat_server_child() {
     );
     let _ = std::io::stdout().flush();
     let mut line = String::new();
-    while std::io::stdin()
-        .read_line(&mut line)
-        .is_ok_and(|n| n > 0)
-    {
+    while std::io::stdin().read_line(&mut line).is_ok_and(|n| n > 0) {
         line.clear();
     }
     println!("STATS {:?}", server.stats());
