@@ -1359,13 +1359,15 @@ async fn session(hub: Arc<Hub>, mut socket: WebSocket) {
 const IDLE_AHEAD_MS: f64 = 2000.0;
 
 /// An idle frame: the avatar at rest (keyframe 1, a pause, no emotion) at stream frame
-/// `index`; its eyes blink for 4 frames in every 4 s, at a place in each 4 s that varies from
-/// one to the next, as the rules blink on long pauses.
+/// `index`; its eyes blink for 4 frames (half, closed, closed, half) once in every 4 s, at a
+/// place in the middle half of each 4 s that varies from one to the next (blinks 2 to 6 s
+/// apart, "at irregular intervals", METHOD.md 6.3).
 fn idle_frame(index: u32, fps: f64) -> Frame {
     let rest = Key::REST;
     let period = (4.0 * fps).round().max(8.0) as u32;
     let slot = index / period;
-    let at = (slot.wrapping_mul(2_654_435_761) >> 8) % (period - 4);
+    // In the middle half of its 4 s, so two blinks are at least 2 s apart.
+    let at = period / 4 + (slot.wrapping_mul(2_654_435_761) >> 8) % (period / 2);
     let into = index % period;
     let eyes = if into >= at && into < at + 4 {
         if into == at || into == at + 3 {
@@ -1452,5 +1454,62 @@ async fn idle_loop(hub: Arc<Hub>) {
                 broadcast(&hub, r, Arc::new(batch), n);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percent_decoding_round_trips_and_refuses_broken_escapes() {
+        assert_eq!(
+            percent_decode("I%20%3Clove%3E%20you").as_deref(),
+            Some("I <love> you")
+        );
+        assert_eq!(percent_decode("caf%C3%A9").as_deref(), Some("café"));
+        assert_eq!(percent_decode("plain").as_deref(), Some("plain"));
+        assert_eq!(percent_decode("%"), None);
+        assert_eq!(percent_decode("%4"), None);
+        assert_eq!(percent_decode("%zz"), None);
+        assert_eq!(percent_decode("%FF%FE"), None, "not UTF-8");
+        assert_eq!(percent_decode("%C3"), None, "cut UTF-8");
+        assert_eq!(percent_decode("é%"), None);
+    }
+
+    #[test]
+    fn names_are_names() {
+        for good in ["lobby", "room-1", "A_b"] {
+            assert!(is_name(good, 32), "{good}");
+        }
+        for bad in ["", "..", "a/b", "a b", "<b>", "x\0", "é", &"a".repeat(33)] {
+            assert!(!is_name(bad, 32), "{bad:?}");
+        }
+        assert_eq!(shown("a\u{7}b"), "a?b");
+        assert_eq!(shown(&"x".repeat(50)).chars().count(), 41);
+    }
+
+    #[test]
+    fn idle_frames_blink_once_in_every_four_seconds() {
+        let fps = 30.0;
+        let frames: Vec<Frame> = (0..30 * 40).map(|i| idle_frame(i, fps)).collect();
+        assert!(frames
+            .iter()
+            .all(|f| f.phone.is_pause() && f.emotion.is_none() && f.from == Key::REST));
+        let starts: Vec<u32> = frames
+            .windows(2)
+            .filter(|w| w[0].eyes == Eyes::Open && w[1].eyes != Eyes::Open)
+            .map(|w| w[1].index)
+            .collect();
+        assert_eq!(starts.len(), 10, "{starts:?}");
+        let gaps: Vec<u32> = starts.windows(2).map(|w| w[1] - w[0]).collect();
+        assert!(gaps.iter().any(|g| *g != gaps[0]), "regular: {gaps:?}");
+        // Half, closed, closed, half.
+        let s = starts[0] as usize;
+        let eyes: Vec<Eyes> = frames[s..s + 5].iter().map(|f| f.eyes).collect();
+        assert_eq!(
+            eyes,
+            [Eyes::Half, Eyes::Blink, Eyes::Blink, Eyes::Half, Eyes::Open]
+        );
     }
 }
