@@ -284,6 +284,13 @@ impl ChatServer {
         format!("http://{}/#room={room}&token={token}", self.addr)
     }
 
+    /// Waits until every speech worker has loaded its engines (each says a word at start, so
+    /// that the first message is as quick as the rest), or `timeout` has passed; returns
+    /// whether they all have. Messages sent before are taken, and wait.
+    pub fn wait_warm(&self, timeout: Duration) -> bool {
+        self.hub.speakers.wait_warm(timeout)
+    }
+
     /// The counters.
     pub fn stats(&self) -> Stats {
         self.hub.stats()

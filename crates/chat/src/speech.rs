@@ -5,7 +5,9 @@
 
 use std::collections::HashMap;
 use std::io::Cursor;
+use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use xsheet_core::{Animation, Cuts, Phone, PhoneCut};
 use xsheet_pipeline::{EarsOptions, SyncOptions, Syncer};
@@ -58,6 +60,8 @@ type Reply = tokio::sync::oneshot::Sender<Result<Spoken, String>>;
 pub(crate) struct Speakers {
     tx: Option<crossbeam_channel::Sender<(Job, Reply)>>,
     threads: Vec<JoinHandle<()>>,
+    /// How many workers have warmed up, and a signal each time one has.
+    warmed: Arc<(Mutex<usize>, Condvar)>,
 }
 
 /// The queue is full.
@@ -73,21 +77,43 @@ impl Speakers {
         warm: Vec<(String, String)>,
     ) -> Speakers {
         let (tx, rx) = crossbeam_channel::bounded::<(Job, Reply)>(queue.max(1));
+        let warmed = Arc::new((Mutex::new(0usize), Condvar::new()));
         let threads = (0..workers.max(1))
             .filter_map(|i| {
                 let rx = rx.clone();
                 let ears = ears.clone();
                 let warm = warm.clone();
+                let warmed = warmed.clone();
                 std::thread::Builder::new()
                     .name(format!("xsheet-chat-speech-{i}"))
-                    .spawn(move || worker(rx, ears, warm))
+                    .spawn(move || worker(rx, ears, warm, warmed))
                     .ok()
             })
             .collect();
         Speakers {
             tx: Some(tx),
             threads,
+            warmed,
         }
+    }
+
+    /// Waits until every worker has warmed up, or `timeout` has passed; returns whether they
+    /// all have.
+    pub fn wait_warm(&self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        let (count, signal) = &*self.warmed;
+        let mut n = count.lock().unwrap_or_else(|e| e.into_inner());
+        while *n < self.threads.len() {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return false;
+            }
+            n = signal
+                .wait_timeout(n, left)
+                .unwrap_or_else(|e| e.into_inner())
+                .0;
+        }
+        true
     }
 
     /// Queues a job; its result comes on the receiver. Refused when the queue is full.
@@ -120,6 +146,7 @@ fn worker(
     rx: crossbeam_channel::Receiver<(Job, Reply)>,
     ears: EarsOptions,
     warm: Vec<(String, String)>,
+    warmed: Arc<(Mutex<usize>, Condvar)>,
 ) {
     let mut engines: HashMap<String, Box<dyn Engine>> = HashMap::new();
     let mut syncer: Option<Syncer> = None;
@@ -135,6 +162,11 @@ fn worker(
         if let Err(e) = run(job, &mut engines, &mut syncer, &ears) {
             eprintln!("warning: chat: the {engine} engine did not warm up: {e}");
         }
+    }
+    {
+        let (count, signal) = &*warmed;
+        *count.lock().unwrap_or_else(|e| e.into_inner()) += 1;
+        signal.notify_all();
     }
     while let Ok((job, reply)) = rx.recv() {
         let result = run(job, &mut engines, &mut syncer, &ears);

@@ -9,7 +9,7 @@
 //!
 //! `load_short` runs in the normal tests (4 participants in 2 rooms, about 20 s). `load_table`
 //! is ignored by default: `cargo test -p xsheet-chat --release --test load -- --ignored
-//! --nocapture load_table` runs N = 4, 8, 16 and 24 for 75 s each and prints the table.
+//! --nocapture load_table` runs N = 4, 8, 16, 24 and 48 for 75 s each and prints the table.
 //! Skipped, with a message, when eSpeak NG is not installed.
 
 mod common;
@@ -55,6 +55,10 @@ fn chat_server_child() {
         ..xsheet_chat::ChatConfig::default()
     })
     .expect("serve");
+    assert!(
+        server.wait_warm(Duration::from_secs(120)),
+        "the speech workers did not warm up"
+    );
     let tokens: Vec<String> = (0..rooms)
         .map(|r| server.create_room(&format!("room{r}")).expect("room"))
         .collect();
@@ -513,7 +517,7 @@ fn load_table() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(75.0);
     let mut rows = Vec::new();
-    for (n, m) in [(4, 1), (8, 2), (16, 4), (24, 6)] {
+    for (n, m) in [(4, 1), (8, 2), (16, 4), (24, 6), (48, 8)] {
         let row = run(n, m, secs, Duration::from_secs(20));
         println!("{}", table(std::slice::from_ref(&row)));
         rows.push(row);

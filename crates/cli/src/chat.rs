@@ -95,6 +95,9 @@ pub fn chat(args: ChatArgs) -> Result<()> {
     if args.rooms.is_empty() && !args.closed {
         println!("make a room on the page, or start with --room NAME");
     }
+    if !server.wait_warm(Duration::from_secs(120)) {
+        crate::warn("the speech workers are still loading their engines; messages wait for them");
+    }
     println!("Ctrl-C stops it.");
     loop {
         std::thread::sleep(Duration::from_secs(3600));
