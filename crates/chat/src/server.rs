@@ -1212,8 +1212,20 @@ fn leave(hub: &Hub, room: &str, pid: u32) {
     }
 }
 
-/// One text frame from a joined page.
-fn handle(hub: &Arc<Hub>, room: &str, pid: u32, text: &str) -> Result<(), Refusal> {
+/// What a joined page may send.
+#[derive(Debug, PartialEq)]
+enum Request {
+    /// A typed message, within the limits, and the page's label for it.
+    Say {
+        text: String,
+        client_ref: Option<String>,
+    },
+    /// A clock check.
+    Ping,
+}
+
+/// Reads one text frame from a joined page: a request within the limits, or why not.
+fn parse_request(limits: &Limits, text: &str) -> Result<Request, Refusal> {
     let v: Value = serde_json::from_str(text)
         .map_err(|e| fatal("bad_json", format!("the message is not JSON: {e}")))?;
     match v["type"].as_str() {
@@ -1231,23 +1243,39 @@ fn handle(hub: &Arc<Hub>, room: &str, pid: u32, text: &str) -> Result<(), Refusa
                     ))
                 }
             };
-            check_text(&hub.limits, t)?;
-            submit(
-                hub,
-                room,
-                pid,
-                Work::Say {
-                    text: t.to_string(),
-                    engine: String::new(),
-                    voice: String::new(),
-                },
-                "text",
-                Some(t.to_string()),
+            check_text(limits, t)?;
+            Ok(Request::Say {
+                text: t.to_string(),
                 client_ref,
-            )
-            .map(|_| ())
+            })
         }
-        Some("ping") => {
+        Some("ping") => Ok(Request::Ping),
+        Some(other) => Err(fatal(
+            "bad_message",
+            format!("unknown message type '{}'", shown(other)),
+        )),
+        None => Err(fatal("bad_message", "a message has a type")),
+    }
+}
+
+/// One text frame from a joined page.
+fn handle(hub: &Arc<Hub>, room: &str, pid: u32, text: &str) -> Result<(), Refusal> {
+    match parse_request(&hub.limits, text)? {
+        Request::Say { text, client_ref } => submit(
+            hub,
+            room,
+            pid,
+            Work::Say {
+                text: text.clone(),
+                engine: String::new(),
+                voice: String::new(),
+            },
+            "text",
+            Some(text),
+            client_ref,
+        )
+        .map(|_| ()),
+        Request::Ping => {
             tell(
                 hub,
                 room,
@@ -1256,11 +1284,6 @@ fn handle(hub: &Arc<Hub>, room: &str, pid: u32, text: &str) -> Result<(), Refusa
             );
             Ok(())
         }
-        Some(other) => Err(fatal(
-            "bad_message",
-            format!("unknown message type '{}'", shown(other)),
-        )),
-        None => Err(fatal("bad_message", "a message has a type")),
     }
 }
 
@@ -1467,6 +1490,58 @@ async fn idle_loop(hub: Arc<Hub>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Any text from a page is a request within the limits or a refusal that says what is
+        /// wrong; never a panic.
+        #[test]
+        fn any_frame_is_a_request_or_a_refusal(text in any::<String>()) {
+            let limits = Limits::default();
+            match parse_request(&limits, &text) {
+                Ok(Request::Say { text, client_ref }) => {
+                    prop_assert!(text.chars().count() <= limits.text_chars);
+                    prop_assert!(client_ref.is_none_or(|r| r.chars().count() <= 64));
+                }
+                Ok(Request::Ping) => {}
+                Err(r) => prop_assert!(!r.code.is_empty() && r.message.len() > 10),
+            }
+        }
+
+        /// Say requests with any text: within the limits and with known tags, taken as they
+        /// are; else refused, and kept open unless malformed.
+        #[test]
+        fn say_requests_are_checked(t in ".{0,400}", r in proptest::option::of(".{0,80}")) {
+            let limits = Limits::default();
+            let frame = json!({ "type": "say", "text": t, "ref": r }).to_string();
+            match parse_request(&limits, &frame) {
+                Ok(Request::Say { text, client_ref }) => {
+                    prop_assert_eq!(&text, &t);
+                    prop_assert_eq!(client_ref, r);
+                }
+                Ok(Request::Ping) => prop_assert!(false, "a say became a ping"),
+                Err(e) => {
+                    let long_ref = r.is_some_and(|r| r.chars().count() > 64);
+                    // A text that cannot be said is refused; the connection stays.
+                    prop_assert!(long_ref || !e.fatal, "{} {}", e.code, e.message);
+                    prop_assert!(long_ref || t.chars().count() > limits.text_chars
+                        || xsheet_cuts::transcript::strip_tags(&t)
+                            .map_or(true, |p| !p.chars().any(char::is_alphanumeric)),
+                        "{t:?} refused: {} {}", e.code, e.message);
+                }
+            }
+        }
+
+        /// Percent-encoded UTF-8 decodes back to itself.
+        #[test]
+        fn percent_encoding_round_trips(t in any::<String>()) {
+            let encoded: String = t
+                .bytes()
+                .map(|b| if b.is_ascii_alphanumeric() { (b as char).to_string() } else { format!("%{b:02X}") })
+                .collect();
+            prop_assert_eq!(percent_decode(&encoded), Some(t));
+        }
+    }
 
     #[test]
     fn percent_decoding_round_trips_and_refuses_broken_escapes() {
