@@ -14,12 +14,17 @@ ev = {r["model"]: r for r in json.loads(eval_path.read_text())}.get(doc["name"])
 others = [r for r in json.loads(eval_path.read_text()) if r["model"] != doc["name"]]
 
 by = collections.defaultdict(lambda: [0, 0.0, set(), set()])
+natural_s = 0.0
 for m in metas:
-    k = m["source"]
+    k = m["source"] + (f" {m['voice']}" if m["source"] == "festival" else "")
     by[k][0] += 1
     by[k][1] += m["duration"]
-    by[k][2].add(m.get("voice", m.get("location", "")).split("+")[0] if k in ("espeak", "festival") else "")
-    by[k][3].add(m["licence"])
+    if m["source"] == "espeak":
+        by[k][2].add(m["voice"].split("+")[0])
+    elif m["source"] not in ("festival",):
+        by[k][2].add(m.get("repo", ""))
+        natural_s += m["duration"]
+    by[k][3].add(m["licence"].split("; text:")[0])
 
 layers = []
 for l in doc["layers"]:
@@ -44,17 +49,17 @@ lines = [
     "",
     "## Training data",
     "",
-    "| source | clips | hours | voices / origin | licence |",
+    "| source | clips | minutes | voices / origin | licence |",
     "|---|---|---|---|---|",
 ]
 for k, (n, dur, voices, lic) in sorted(by.items()):
     v = ", ".join(sorted(x for x in voices if x)) or "-"
-    lines.append(f"| {k} | {n} | {dur / 3600:.2f} | {v} | {'; '.join(sorted(lic))} |")
+    lines.append(f"| {k} | {n} | {dur / 60:.1f} | {v} | {'; '.join(sorted(lic))} |")
 lines += [
     "",
     "Labels: Festival's own segment times (`utt.save.segs`) and eSpeak NG's phoneme events (exact: "
     "the synthesiser's own), and for natural speech the offline aligner (`xsheet cuts --transcript`, "
-    "PocketSphinx; not exact). Sentences: Harvard sentences 1-300 (IEEE 1969, public domain). "
+    "PocketSphinx; not exact). Text of the synthetic clips: Harvard sentences 1-300 (IEEE 1969, public domain). "
     "eSpeak clips with phone labels xsheet's eSpeak table does not know (`;`, `aI2`, `t[`) were left out.",
     "",
     "Not used: Piper `en_US-joe-medium` (its base voice, lessac, is research-only data: see docs/VOICES.md); "
@@ -98,7 +103,8 @@ lines += [
     "",
     "- For xsheet's live lip-sync (`StreamingSource`) and as a fast offline recogniser: frame posteriors that a "
     "decoder turns into phone cuts. Mouth shapes, not transcription.",
-    "- Trained mostly on synthetic speech (three Festival voices and eSpeak NG), with about ten minutes of "
+    "- Trained mostly on synthetic speech (three Festival voices and eSpeak NG), with only "
+    f"{natural_s / 60:.0f} minutes of "
     "natural speech; it has heard few real speakers, accents, children, or spontaneous speech. Expect "
     "lower accuracy on real voices than on synthetic ones, and on noisy or far-field audio.",
     "- US/UK English read speech only.",

@@ -45,9 +45,9 @@ REPOS = {
 
 FESTIVAL_VOICES = ["cmu_us_slt_arctic_hts", "kal_diphone", "ked_diphone"]
 FESTIVAL_LICENCE = {
-    "cmu_us_slt_arctic_hts": "Festival + CMU ARCTIC slt HTS voice: free (BSD-style, Debian festvox-us-slt-hts)",
-    "kal_diphone": "Festival + CMU kal diphone voice: free (BSD-style, Debian festvox-kallpc16k)",
-    "ked_diphone": "Festival + CMU ked diphone voice: free (BSD-style, Debian festvox-kdlpc16k)",
+    "cmu_us_slt_arctic_hts": "Festival (X11-style) + CMU ARCTIC slt HTS voice (Debian festvox-us-slt-hts, EST-2003 licence: any purpose, notice kept)",
+    "kal_diphone": "Festival (X11-style) + CMU kal diphone voice (Debian festvox-kallpc16k, CMU licence: any purpose, notice kept)",
+    "ked_diphone": "Festival (X11-style) + CMU ked diphone voice (Debian festvox-kdlpc16k, CMU licence: any purpose, notice kept)",
 }
 # eSpeak voice names as espeak_SetVoiceByName takes them ("en" is English (Great Britain), gmw/en).
 ESPEAK_VOICES = ["en-us", "en", "en-029", "en-gb-scotland", "en-gb-x-rp", "en-us-nyc",
