@@ -20,9 +20,10 @@ doc["weights_file"] = "default.bin"
 (d / "default.json").write_text(json.dumps(doc, indent=1) + "\n")
 for f in (d / f"{best['model']}.json", d / f"{best['model']}.bin", d / f"{best['model']}.card.md"):
     f.unlink(missing_ok=True)
-for r in ev:
-    if r["model"] == best["model"]:
-        r["model"] = "default"
-        r["run_name"] = best["model"]
-Path(sys.argv[1]).write_text(json.dumps(ev, indent=1) + "\n")
 print(f"promote: {best['model']} -> default (keyframe class {best['keyframe_class_accuracy']}, phone {best['phone_accuracy']})")
+run_name = best["model"]
+for r in ev:
+    if r["model"] == run_name:
+        r["model"] = "default"
+        r["run_name"] = run_name
+Path(sys.argv[1]).write_text(json.dumps(ev, indent=1) + "\n")
