@@ -1,5 +1,7 @@
 """Picks the shipped default among evaluated models: the one with the higher keyframe-class frame
-accuracy on timit-dev (what the mouth shows), and writes it again as models/acoustic/default.*
+accuracy on timit-dev (what the mouth shows); models within 0.5 points of the best (about 120 of
+timit-dev's 23,876 frames: a tie) are decided by fewer parameters (less CPU in the audio thread).
+It is written again as models/acoustic/default.*
 (json "name" and "weights_file" changed, weights byte-identical, SHA-256 unchanged); the others
 stay under their own names.  Usage: promote.py EVAL.json MODELS_DIR"""
 
@@ -10,10 +12,12 @@ from pathlib import Path
 
 ev = json.loads(Path(sys.argv[1]).read_text())
 d = Path(sys.argv[2])
-best = max(ev, key=lambda r: (r["keyframe_class_accuracy"], r["phone_accuracy"]))
+top = max(r["keyframe_class_accuracy"] for r in ev)
+best = min((r for r in ev if r["keyframe_class_accuracy"] >= top - 0.005), key=lambda r: r["n_params"])
 doc = json.loads((d / f"{best['model']}.json").read_text())
 shutil.copyfile(d / doc["weights_file"], d / "default.bin")
-doc["trained"]["exported_as"] = f"default (the {best['model']} run: higher keyframe-class accuracy on timit-dev)"
+doc["trained"]["exported_as"] = (f"default (the {best['model']} run: best keyframe-class accuracy on timit-dev, "
+                                 "ties within 0.5 points going to the smaller model)")
 doc["trained"]["run_name"] = best["model"]
 doc["name"] = "default"
 doc["weights_file"] = "default.bin"
