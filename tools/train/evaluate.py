@@ -6,7 +6,8 @@ Per frame (10 ms, labelled at its centre) the hand-labelled TIMIT phone, read in
 by `xsheet cuts --convert` (the project's TIMIT table), against the model's arg-max phone:
 - phone accuracy: the same phone;
 - keyframe-class accuracy: the same keyframe under crates/core/src/keymap.rs's default table
-  (a diphthong's first key, an allophone's `elsewhere` key: word position is not known per frame).
+  (a diphthong's first key, an allophone's `elsewhere` key: word position is not known per frame);
+  also with the keyframe chosen by the phone posteriors summed per keyframe.
 Every frame counts, leading/trailing silence included. Utterances are run whole, their normalised
 features zero-padded at the end to a multiple of 256 frames (one compiled shape per length bucket),
 so the last R frames of an utterance see zeros past its end (TIMIT ends in silence, h#)."""
@@ -48,7 +49,8 @@ def score(json_path, items):
     fwd = jax.jit(lambda p, x: model.forward(layers, p, x))
     key = np.array(phonetab.frame_key_of_class())
     mean, std = np.array(doc["mean"], np.float32), np.array(doc["std"], np.float32)
-    ph = kc = n = 0
+    ph = kc = ks = n = 0
+    onehot = np.eye(9)[key][:, 1:]  # [41][8]: class -> keyframe 1..8
     per_class = np.zeros((41, 2))
     for _, f, lab in items:
         x = (f - mean) / std
@@ -59,11 +61,14 @@ def score(json_path, items):
         lab = lab.astype(np.int64)
         ph += int((pred == lab).sum())
         kc += int((key[pred] == key[lab]).sum())
+        post = np.exp(lg - lg.max(-1, keepdims=True))
+        ks += int(((post @ onehot).argmax(-1) + 1 == key[lab]).sum())
         n += len(lab)
         np.add.at(per_class, (lab, 0), 1)
         np.add.at(per_class, (lab, 1), (pred == lab).astype(float))
     return {"model": doc["name"], "n_params": doc.get("n_params"), "right_context": doc["right_context"],
             "frames": n, "phone_accuracy": round(ph / n, 4), "keyframe_class_accuracy": round(kc / n, 4),
+            "keyframe_class_accuracy_summed_posteriors": round(ks / n, 4),
             "per_phone_recall": {phonetab.classes()[i]: round(per_class[i, 1] / per_class[i, 0], 3)
                                  for i in range(41) if per_class[i, 0] > 0}}
 
@@ -83,7 +88,8 @@ def main():
     for m in a.models:
         r = score(m, items)
         print(f"{r['model']}: {len(items)} utterances, {r['frames']} frames: phone {r['phone_accuracy']:.3f}, "
-              f"keyframe class {r['keyframe_class_accuracy']:.3f} ({r['n_params']} params, R={r['right_context']})")
+              f"keyframe class {r['keyframe_class_accuracy']:.3f} (by summed posteriors "
+              f"{r['keyframe_class_accuracy_summed_posteriors']:.3f}) ({r['n_params']} params, R={r['right_context']})")
         res.append(r)
     if a.json:
         Path(a.json).write_text(json.dumps(res, indent=1) + "\n")
