@@ -1,0 +1,30 @@
+//! Streaming ears: a small acoustic model, trained in this repository (`tools/train`), run frame
+//! by frame in Rust.
+//!
+//! ```text
+//! 16 kHz ──▶ FrontEnd ──log-mel / 10 ms──▶ Network ──logits, R frames later──▶ Decoder ──▶ phones
+//!            (25 ms Hann,                  (conv1d, relu, layernorm,          (phone loop, fixed-
+//!             512 FFT, 40 mels)             gru, linear; ring buffers)          lag Viterbi)
+//! ```
+//!
+//! [`AcousticSource`] is a [`StreamingSource`](xsheet_recognize::streaming::StreamingSource)
+//! (`xsheet live --recognizer acoustic`); [`AcousticRecognizer`] runs the same over a whole
+//! recording as a [`PhonemeSource`](xsheet_recognize::PhonemeSource)
+//! (`xsheet cuts --recognizer acoustic`). The model files and the front end follow the contract
+//! in `notes/acoustic.md`: `models/acoustic/NAME.json` and `NAME.bin`. The delay a phone's
+//! commitment adds is [`AcousticSource::commit_delay`]: (lag + R) × 10 ms + 17.5 ms.
+//! Nothing is allocated per frame once a source is made.
+
+pub mod decoder;
+pub mod error;
+pub mod find;
+pub mod frontend;
+pub mod network;
+pub mod source;
+
+pub use decoder::{Decoder, DecoderConfig};
+pub use error::Error;
+pub use find::{find_model, model_dirs, model_names, DEFAULT_MODEL};
+pub use frontend::FrontEnd;
+pub use network::Network;
+pub use source::{AcousticRecognizer, AcousticSource};
