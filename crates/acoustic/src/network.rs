@@ -497,7 +497,7 @@ impl Network {
                     let d = need(l.dim, "dim")?;
                     Layer::LayerNorm {
                         dim: d,
-                        gain: weights.take(i, l, "weight", &[d])?,
+                        gain: weights.take(i, l, "gain", &[d])?,
                         bias: weights.take(i, l, "bias", &[d])?,
                     }
                 }
