@@ -79,8 +79,7 @@ impl Decoder {
                 config.lag
             )));
         }
-        if !(config.switch_penalty.is_finite() && config.scale.is_finite() && config.scale > 0.0)
-        {
+        if !(config.switch_penalty.is_finite() && config.scale.is_finite() && config.scale > 0.0) {
             return Err(Error::Config(format!(
                 "acoustic decoder: switch penalty {} and scale {} (finite, scale above 0)",
                 config.switch_penalty, config.scale
@@ -162,7 +161,8 @@ impl Decoder {
             }
         } else {
             // The best and second-best phone ends, to enter each phone from the best other.
-            let (mut b1, mut b1v, mut b2, mut b2v) = (0usize, f32::NEG_INFINITY, 0usize, f32::NEG_INFINITY);
+            let (mut b1, mut b1v, mut b2, mut b2v) =
+                (0usize, f32::NEG_INFINITY, 0usize, f32::NEG_INFINITY);
             for c in 0..n {
                 let v = self.score[c * m + m - 1];
                 if v > b1v {
@@ -190,7 +190,13 @@ impl Decoder {
                 } else {
                     put(0, enter.0, enter.1, &mut self.next, &mut self.back);
                     for k in 1..m - 1 {
-                        put(k, self.score[base + k - 1], base + k - 1, &mut self.next, &mut self.back);
+                        put(
+                            k,
+                            self.score[base + k - 1],
+                            base + k - 1,
+                            &mut self.next,
+                            &mut self.back,
+                        );
                     }
                     let (adv, stay) = (self.score[base + m - 2], self.score[base + m - 1]);
                     if stay >= adv {
@@ -230,7 +236,13 @@ impl Decoder {
             .score
             .iter()
             .enumerate()
-            .fold((0usize, f32::NEG_INFINITY), |b, (i, &v)| if v > b.1 { (i, v) } else { b })
+            .fold((0usize, f32::NEG_INFINITY), |b, (i, &v)| {
+                if v > b.1 {
+                    (i, v)
+                } else {
+                    b
+                }
+            })
             .0;
         // path[i] = the state at frame committed + i.
         self.path[open - 1] = s as u16;

@@ -50,8 +50,14 @@ pub fn model_names() -> Vec<String> {
         };
         for e in entries.flatten() {
             let p = e.path();
-            if p.extension().is_some_and(|x| x == "json") && !p.to_string_lossy().ends_with(".vectors.json") {
-                if let Some(n) = p.file_stem().and_then(|s| s.to_str()).filter(|n| is_name(n)) {
+            if p.extension().is_some_and(|x| x == "json")
+                && !p.to_string_lossy().ends_with(".vectors.json")
+            {
+                if let Some(n) = p
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .filter(|n| is_name(n))
+                {
                     names.push(n.to_string());
                 }
             }

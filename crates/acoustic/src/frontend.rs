@@ -210,7 +210,9 @@ mod tests {
             assert!(peak > 0.3 && peak <= 1.0, "{peak}");
         }
         // Nothing below 20 Hz (bin 0) or above 7600 Hz (bin 243.2).
-        assert!(f.iter().all(|r| r[0] == 0.0 && r[244..].iter().all(|&w| w == 0.0)));
+        assert!(f
+            .iter()
+            .all(|r| r[0] == 0.0 && r[244..].iter().all(|&w| w == 0.0)));
     }
 
     #[test]
@@ -235,11 +237,16 @@ mod tests {
             .enumerate()
             .max_by(|a, b| a.1.total_cmp(b.1))
             .map(|(i, _)| i);
-        assert!(best.is_some_and(|b| b.abs_diff(expect) <= 1), "{best:?} {expect}");
+        assert!(
+            best.is_some_and(|b| b.abs_diff(expect) <= 1),
+            "{best:?} {expect}"
+        );
         // Silence is the floor.
         let mut fe = FrontEnd::new();
         let mut s = Vec::new();
         fe.push(&[0.0; 400], |f| s.push(*f));
-        assert!(s[0].iter().all(|&x| (f64::from(x) - LOG_FLOOR.ln()).abs() < 1e-3));
+        assert!(s[0]
+            .iter()
+            .all(|&x| (f64::from(x) - LOG_FLOOR.ln()).abs() < 1e-3));
     }
 }

@@ -97,7 +97,7 @@ enum Layer {
     Relu {
         dim: usize,
     },
-    LayerNorm {
+    Norm {
         dim: usize,
         gain: Vec<f32>,
         bias: Vec<f32>,
@@ -153,7 +153,7 @@ impl Layer {
     fn dims(&self) -> (usize, usize) {
         match self {
             Layer::Conv { input, out, .. } | Layer::Linear { input, out, .. } => (*input, *out),
-            Layer::Relu { dim } | Layer::LayerNorm { dim, .. } => (*dim, *dim),
+            Layer::Relu { dim } | Layer::Norm { dim, .. } => (*dim, *dim),
             Layer::Gru { input, hidden, .. } => (*input, *hidden),
         }
     }
@@ -201,12 +201,18 @@ impl Layer {
                 }
                 // Output frame u - right uses inputs u - (k-1) d + j d, j = 0..k; those before
                 // the start are the ring's zeros.
-                for (o, (wo, b)) in y.iter_mut().zip(weight.chunks_exact(k * n_in).zip(bias.iter())) {
+                for (o, (wo, b)) in y
+                    .iter_mut()
+                    .zip(weight.chunks_exact(k * n_in).zip(bias.iter()))
+                {
                     let mut acc = *b;
                     for j in 0..k {
                         let back = ((k - 1 - j) * d) as u64;
                         let r = ((u + span as u64 - back) % span as u64) as usize;
-                        acc += dot(&wo[j * n_in..(j + 1) * n_in], &ring[r * n_in..(r + 1) * n_in]);
+                        acc += dot(
+                            &wo[j * n_in..(j + 1) * n_in],
+                            &ring[r * n_in..(r + 1) * n_in],
+                        );
                     }
                     *o = acc;
                 }
@@ -218,7 +224,7 @@ impl Layer {
                 }
                 true
             }
-            Layer::LayerNorm { dim, gain, bias } => {
+            Layer::Norm { dim, gain, bias } => {
                 let n = *dim as f32;
                 let mean = x.iter().sum::<f32>() / n;
                 let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / n;
@@ -305,7 +311,10 @@ impl Weights<'_> {
             )));
         }
         let len: usize = shape.iter().product();
-        let end = p.offset.checked_add(len).filter(|&e| e <= self.floats.len());
+        let end = p
+            .offset
+            .checked_add(len)
+            .filter(|&e| e <= self.floats.len());
         match end {
             Some(end) => Ok(self.floats[p.offset..end].to_vec()),
             None => Err(invalid(format!(
@@ -352,10 +361,7 @@ impl Network {
             message,
         };
         if desc.format != FORMAT {
-            return Err(invalid(format!(
-                "format '{}', not '{FORMAT}'",
-                desc.format
-            )));
+            return Err(invalid(format!("format '{}', not '{FORMAT}'", desc.format)));
         }
         let fe = &desc.front_end;
         let same = fe.sample_rate == frontend::SAMPLE_RATE
@@ -458,8 +464,11 @@ impl Network {
             };
             let layer = match l.kind.as_str() {
                 "conv1d" => {
-                    let (input, out, kernel) =
-                        (need(l.input, "in")?, need(l.out, "out")?, need(l.kernel, "kernel")?);
+                    let (input, out, kernel) = (
+                        need(l.input, "in")?,
+                        need(l.out, "out")?,
+                        need(l.kernel, "kernel")?,
+                    );
                     let dilation = need(l.dilation.or(Some(1)), "dilation")?;
                     let right = l.right.unwrap_or(0);
                     if right > (kernel - 1) * dilation {
@@ -495,7 +504,7 @@ impl Network {
                 "relu" => Layer::Relu { dim },
                 "layernorm" => {
                     let d = need(l.dim, "dim")?;
-                    Layer::LayerNorm {
+                    Layer::Norm {
                         dim: d,
                         gain: weights.take(i, l, "gain", &[d])?,
                         bias: weights.take(i, l, "bias", &[d])?,

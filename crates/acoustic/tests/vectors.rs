@@ -24,7 +24,9 @@ fn data() -> PathBuf {
 
 fn love() -> Vec<f32> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/love.wav");
-    xsheet_capture::read_all_16k(&path).expect("love.wav").samples
+    xsheet_capture::read_all_16k(&path)
+        .expect("love.wav")
+        .samples
 }
 
 fn matrix(v: &Value, key: &str) -> Vec<Vec<f32>> {
@@ -84,7 +86,10 @@ fn front_end_equals_librosa() {
     let theirs = matrix(&reference, "log_mel");
     let ours = rust_features(&love());
     let worst = compare_log_mel(&ours, &theirs, "librosa");
-    eprintln!("front end vs librosa: max |diff| {worst:.2e} over {} frames", ours.len());
+    eprintln!(
+        "front end vs librosa: max |diff| {worst:.2e} over {} frames",
+        ours.len()
+    );
 }
 
 fn vector_files() -> Vec<PathBuf> {
@@ -124,7 +129,10 @@ fn max_diff(a: &[Vec<f32>], b: &[Vec<f32>], tol: f32, what: &str) -> f32 {
         assert_eq!(x.len(), y.len(), "{what}: frame {t}: logit counts");
         for (c, (p, q)) in x.iter().zip(y).enumerate() {
             let d = (p - q).abs();
-            assert!(d <= tol, "{what}: frame {t} class {c}: ours {p} theirs {q} (tolerance {tol})");
+            assert!(
+                d <= tol,
+                "{what}: frame {t} class {c}: ours {p} theirs {q} (tolerance {tol})"
+            );
             worst = worst.max(d);
         }
     }
@@ -141,7 +149,11 @@ fn network_equals_jax_on_the_test_vectors() {
         let v = read_json(&file);
         let name = v["model"].as_str().expect("model name");
         let mut net = model_for(name);
-        assert_eq!(v["samples"].as_u64(), Some(samples.len() as u64), "{name}: samples");
+        assert_eq!(
+            v["samples"].as_u64(),
+            Some(samples.len() as u64),
+            "{name}: samples"
+        );
         let features = matrix(&v, "features");
         let logits = matrix(&v, "logits");
         let fw = compare_log_mel(&ours_features, &features, name);

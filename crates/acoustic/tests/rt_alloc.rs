@@ -1,0 +1,92 @@
+//! The real-time path allocates nothing: a counting global allocator (the pattern of
+//! crates/live/tests/rt_alloc.rs) watches `AcousticSource::feed` — front end, network, decoder,
+//! committed and tentative phones — in the steady state, on real speech, in capture-sized
+//! chunks, for both random-init models (a GRU and a dilated TDNN).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::Path;
+
+use xsheet_acoustic::{AcousticSource, DecoderConfig, Network};
+use xsheet_recognize::streaming::StreamingSource;
+
+struct Counting;
+
+thread_local! {
+    static WATCHING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn note() {
+    if WATCHING.with(Cell::get) {
+        ALLOCS.with(|a| a.set(a.get() + 1));
+    }
+}
+
+// The one unsafe item in this crate: a global allocator must be an `unsafe impl`.
+#[allow(unsafe_code)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        note();
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Runs `f` and returns how many allocations, frees and reallocations it made on this thread.
+fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    ALLOCS.with(|a| a.set(0));
+    WATCHING.with(|w| w.set(true));
+    let r = f();
+    WATCHING.with(|w| w.set(false));
+    (r, ALLOCS.with(Cell::get))
+}
+
+#[test]
+fn the_counter_counts() {
+    let (v, n) = count(|| vec![1u8; 100]);
+    assert_eq!(v.len(), 100);
+    assert!(n >= 1);
+}
+
+#[test]
+fn feeding_never_allocates_in_the_steady_state() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let audio = xsheet_capture::read_all_16k(root.join("../../fixtures/movie.wav")).expect("wav");
+    for model in ["random-gru", "random-tdnn"] {
+        let net = Network::load(&root.join(format!("tests/data/{model}.json")))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let mut src = AcousticSource::new(net, DecoderConfig::default()).expect("source");
+        // The caller's lists: room for what a session keeps (as the live session's are).
+        let mut committed = Vec::with_capacity(100_000);
+        let mut tentative = Vec::with_capacity(64);
+        // Warm up on the first second, then watch three passes over the whole file.
+        let mut total = 0u64;
+        let mut feeds = 0u64;
+        for c in audio.samples[..16_000].chunks(320) {
+            src.feed(c, &mut committed, &mut tentative).expect("feed");
+        }
+        for pass in 0..3 {
+            // Capture-sized chunks of varying size (10 ms, 20 ms, 441 samples).
+            let chunk = [160, 320, 441][pass];
+            for c in audio.samples.chunks(chunk) {
+                let (r, n) = count(|| src.feed(c, &mut committed, &mut tentative));
+                r.expect("feed");
+                total += n;
+                feeds += 1;
+            }
+        }
+        assert!(!committed.is_empty() && committed.len() < 100_000);
+        assert_eq!(total, 0, "{model}: {feeds} feeds allocated {total} times");
+    }
+}
