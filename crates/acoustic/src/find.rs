@@ -3,8 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::decoder::DecoderConfig;
 use crate::error::Error;
 use crate::network::Network;
+use crate::source::AcousticSource;
 
 /// The model `acoustic` means when no name is given.
 pub const DEFAULT_MODEL: &str = "default";
@@ -98,4 +100,124 @@ pub fn find_model(name: &str) -> Result<Network, Error> {
         }
     }
     Err(not_found())
+}
+
+/// What a recogniser name asks for: `acoustic` (the default model), `acoustic:NAME`, either
+/// followed by decoder settings, `,lag=FRAMES`, `,min=FRAMES`, `,penalty=X`, `,scale=X`
+/// (`acoustic:NAME,lag=4,min=2`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spec {
+    /// The model's name.
+    pub model: String,
+    /// The decoder's settings.
+    pub decoder: DecoderConfig,
+}
+
+/// The prefix of every acoustic recogniser name.
+pub const PREFIX: &str = "acoustic";
+
+/// Whether `name` asks for an acoustic recogniser (`acoustic`, `acoustic:...`, `acoustic,...`).
+pub fn is_acoustic(name: &str) -> bool {
+    name == PREFIX
+        || name
+            .strip_prefix(PREFIX)
+            .is_some_and(|r| r.starts_with(':') || r.starts_with(','))
+}
+
+impl std::str::FromStr for Spec {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Spec, Error> {
+        let bad = |why: String| {
+            Error::Config(format!(
+                "recogniser '{s}': {why} (give acoustic, acoustic:NAME, then any of ,lag=FRAMES \
+                 ,min=FRAMES ,penalty=X ,scale=X)"
+            ))
+        };
+        if !is_acoustic(s) {
+            return Err(bad("not an acoustic recogniser".into()));
+        }
+        let rest = &s[PREFIX.len()..];
+        let mut parts = rest.split(',');
+        let head = parts.next().unwrap_or("");
+        let model = match head.strip_prefix(':') {
+            Some(n) if !n.is_empty() => n.to_string(),
+            Some(_) => return Err(bad("no model name after ':'".into())),
+            None => DEFAULT_MODEL.to_string(),
+        };
+        let mut decoder = DecoderConfig::default();
+        for p in parts {
+            let (k, v) = p
+                .split_once('=')
+                .ok_or_else(|| bad(format!("'{p}' is not KEY=VALUE")))?;
+            let int = || {
+                v.parse::<usize>()
+                    .map_err(|_| bad(format!("{k}={v}: a whole number of frames")))
+            };
+            let real = || {
+                v.parse::<f32>()
+                    .map_err(|_| bad(format!("{k}={v}: a number")))
+            };
+            match k {
+                "lag" => decoder.lag = int()?,
+                "min" => decoder.min_frames = int()?,
+                "penalty" => decoder.switch_penalty = real()?,
+                "scale" => decoder.scale = real()?,
+                _ => return Err(bad(format!("unknown setting '{k}'"))),
+            }
+        }
+        Ok(Spec { model, decoder })
+    }
+}
+
+impl Spec {
+    /// The streaming source it names: the model found by name ([`find_model`]) and the
+    /// decoder.
+    pub fn source(&self) -> Result<AcousticSource, xsheet_core::Error> {
+        AcousticSource::new(find_model(&self.model)?, self.decoder)
+    }
+}
+
+/// The streaming source a recogniser name asks for ([`Spec`]).
+pub fn source_by_name(name: &str) -> Result<AcousticSource, xsheet_core::Error> {
+    name.parse::<Spec>()?.source()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse() {
+        let s: Spec = "acoustic".parse().expect("plain");
+        assert_eq!(s.model, DEFAULT_MODEL);
+        assert_eq!(s.decoder, DecoderConfig::default());
+        let s: Spec = "acoustic:gru-v1,lag=4,min=2,penalty=1.5,scale=0.5"
+            .parse()
+            .expect("full");
+        assert_eq!(s.model, "gru-v1");
+        assert_eq!(
+            s.decoder,
+            DecoderConfig {
+                lag: 4,
+                min_frames: 2,
+                switch_penalty: 1.5,
+                scale: 0.5
+            }
+        );
+        assert_eq!(
+            "acoustic,lag=2".parse::<Spec>().expect("lag").decoder.lag,
+            2
+        );
+        for bad in [
+            "acoustics",
+            "acoustic:",
+            "acoustic,lag",
+            "acoustic,lag=x",
+            "acoustic,foo=1",
+        ] {
+            assert!(bad.parse::<Spec>().is_err(), "{bad}");
+        }
+        assert!(is_acoustic("acoustic:x") && !is_acoustic("allphone"));
+    }
 }

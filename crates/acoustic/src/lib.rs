@@ -24,7 +24,9 @@ pub mod source;
 
 pub use decoder::{Decoder, DecoderConfig};
 pub use error::Error;
-pub use find::{find_model, model_dirs, model_names, DEFAULT_MODEL};
+pub use find::{
+    find_model, is_acoustic, model_dirs, model_names, source_by_name, Spec, DEFAULT_MODEL,
+};
 pub use frontend::FrontEnd;
 pub use network::Network;
 pub use source::{AcousticRecognizer, AcousticSource};

@@ -10,7 +10,8 @@ use clap::{Args, ValueEnum};
 
 use xsheet_live::{LiveConfig, MonitorConfig, Reconnect};
 use xsheet_pipeline::live::{
-    bench, Config, Fallback, LiveFrame, LiveOptions, LiveSource, Provenance, Session,
+    bench, Config, Fallback, LiveFrame, LiveOptions, LiveRecognizer, LiveSource, Provenance,
+    Session,
 };
 
 /// `xsheet live` arguments.
@@ -74,6 +75,11 @@ pub struct LiveArgs {
     /// kept in memory until then.
     #[arg(long, value_name = "FILE.json")]
     pub cuts: Option<PathBuf>,
+    /// The streaming recogniser: pocketsphinx-allphone (the default), acoustic (the default
+    /// model of models/acoustic/) or acoustic:NAME, with any decoder settings
+    /// (acoustic:NAME,lag=6,min=3,penalty=2,scale=1).
+    #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::ALLPHONE)]
+    pub recognizer: String,
 }
 
 /// `--sample-format`.
@@ -140,14 +146,18 @@ pub fn live(args: LiveArgs) -> Result<()> {
         }),
         limit_seconds: args.seconds,
         keep_cuts: args.cuts.is_some(),
+        recognizer: LiveRecognizer::Named(args.recognizer.clone()),
         ..LiveOptions::default()
     })?;
     eprintln!(
-        "xsheet live: {} at {} Hz; delay D = {} ms (+ capture {} ms)",
+        "xsheet live: {} at {} Hz; delay D = {} ms (+ capture {} ms); recogniser {} \
+         (commits {:.1} ms after a phone's end)",
         session.input_info().name,
         session.input_info().rate,
         args.delay_ms,
-        session.capture_delay() as f64 / 16.0
+        session.capture_delay() as f64 / 16.0,
+        session.recognizer(),
+        session.lookahead() * 1000.0
     );
     if let Some(m) = session.monitor() {
         eprintln!(
@@ -268,6 +278,11 @@ pub struct BenchLatencyArgs {
     /// Use only the first N files.
     #[arg(long)]
     pub limit: Option<usize>,
+    /// The streaming recogniser: pocketsphinx-allphone (the default), acoustic (the default
+    /// model of models/acoustic/) or acoustic:NAME, with any decoder settings
+    /// (acoustic:NAME,lag=6,min=3,penalty=2,scale=1).
+    #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::ALLPHONE)]
+    pub recognizer: String,
 }
 
 /// Streams every file at real-time pace for each delay and prints the latency/accuracy curve.
@@ -277,7 +292,7 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
     // identical: every field, the engine's phone numbering included.
     println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tcpu_per_audio_s\toverruns\tfiles");
     for &d in &args.delay_ms {
-        let row = bench::latency_row(&wavs, d)?;
+        let row = bench::latency_row_with(&wavs, d, &args.recognizer)?;
         let total = row.frames.max(1) as f64;
         println!(
             "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{:.3}\t{}\t{}",

@@ -3,13 +3,14 @@
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
+use xsheet_acoustic::AcousticRecognizer;
 use xsheet_core::{Cuts, Error};
 use xsheet_recognize::external::External;
 use xsheet_recognize::{Audio, Input, InputSource, PhonemeSource, PocketSphinx, Recognizer};
 use xsheet_whisper::{Whisper, WhisperOptions, Window};
 
 /// Which recogniser hears speech that comes without a transcript.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub enum RecognizerChoice {
     /// Whisper when its model is installed, else PocketSphinx's words (saying so).
     #[default]
@@ -20,6 +21,10 @@ pub enum RecognizerChoice {
     Words,
     /// PocketSphinx's allphone decoder.
     Phones,
+    /// The streaming acoustic model of `models/acoustic/`, run over each whole file: `acoustic`,
+    /// `acoustic:NAME`, with any decoder settings ([`xsheet_acoustic::Spec`]). Audio with a
+    /// transcript is aligned by PocketSphinx as with the others.
+    Acoustic(xsheet_acoustic::Spec),
 }
 
 impl FromStr for RecognizerChoice {
@@ -31,8 +36,10 @@ impl FromStr for RecognizerChoice {
             "whisper" => Ok(RecognizerChoice::Whisper),
             "words" => Ok(RecognizerChoice::Words),
             "phones" => Ok(RecognizerChoice::Phones),
+            s if xsheet_acoustic::is_acoustic(s) => Ok(RecognizerChoice::Acoustic(s.parse()?)),
             _ => Err(Error::Config(format!(
-                "unknown recognizer '{s}' (known: auto, whisper, words, phones)"
+                "unknown recognizer '{s}' (known: auto, whisper, words, phones, acoustic, \
+                 acoustic:NAME)"
             ))),
         }
     }
@@ -61,6 +68,11 @@ pub struct EarsOptions {
 
 enum Inner {
     Sphinx(Box<PocketSphinx>),
+    /// The acoustic model for audio without a transcript, PocketSphinx's aligner for audio with.
+    Acoustic {
+        recognizer: Box<AcousticRecognizer>,
+        aligner: Box<PocketSphinx>,
+    },
     External(External),
     /// A source the caller made.
     Given(Box<dyn PhonemeSource + Send>),
@@ -121,7 +133,20 @@ impl Ears {
             threads: options.threads.max(1),
             window: options.window,
         };
-        let (recognizer, whisper) = match options.recognizer {
+        let (recognizer, whisper) = match &options.recognizer {
+            RecognizerChoice::Acoustic(spec) => {
+                let recognizer = Box::new(AcousticRecognizer::new(spec.source()?));
+                let mut aligner = PocketSphinx::new(Recognizer::Words)?;
+                aligner.strict = options.strict;
+                return Ok(Ears {
+                    name: PhonemeSource::name(recognizer.as_ref()).to_string(),
+                    inner: Inner::Acoustic {
+                        recognizer,
+                        aligner: Box::new(aligner),
+                    },
+                    notices,
+                });
+            }
             RecognizerChoice::Phones => (Recognizer::Phones, None),
             RecognizerChoice::Words => (Recognizer::Words, None),
             RecognizerChoice::Whisper => (Recognizer::Words, Some(Whisper::new(whisper_options)?)),
@@ -172,8 +197,9 @@ impl Ears {
 
     /// Reports progress after each utterance: seconds done and in all, of the current file.
     pub fn set_progress(&mut self, progress: impl FnMut(f64, f64) + Send + 'static) {
-        if let Inner::Sphinx(s) = &mut self.inner {
-            s.set_progress(progress);
+        match &mut self.inner {
+            Inner::Sphinx(s) | Inner::Acoustic { aligner: s, .. } => s.set_progress(progress),
+            Inner::External(_) | Inner::Given(_) => {}
         }
     }
 
@@ -181,7 +207,7 @@ impl Ears {
     pub fn timing(&self) -> Option<(f64, f64)> {
         match &self.inner {
             Inner::Sphinx(s) => Some(s.timing()),
-            Inner::External(_) | Inner::Given(_) => None,
+            Inner::External(_) | Inner::Given(_) | Inner::Acoustic { .. } => None,
         }
     }
 
@@ -220,6 +246,19 @@ impl Ears {
                 },
                 transcript,
             ),
+            Inner::Acoustic {
+                recognizer,
+                aligner,
+            } => {
+                let audio = Audio {
+                    samples,
+                    path: None,
+                };
+                match transcript {
+                    Some(_) => aligner.cuts(audio, transcript),
+                    None => recognizer.cuts(audio, None),
+                }
+            }
             Inner::External(_) => Err(Error::Config(
                 "an external program reads files, not samples".to_string(),
             )),
@@ -259,6 +298,54 @@ impl Ears {
                             warnings: Vec::new(),
                         },
                     );
+                }
+            }
+            Inner::Acoustic {
+                recognizer,
+                aligner,
+            } => {
+                // Audio with a transcript is aligned, the rest heard by the acoustic model.
+                let (with, without): (Vec<usize>, Vec<usize>) =
+                    (0..jobs.len()).partition(|&i| jobs[i].transcript.is_some());
+                if !with.is_empty() {
+                    let inputs: Vec<Input<'_>> = with
+                        .iter()
+                        .map(|&i| Input {
+                            source: InputSource::File(&jobs[i].audio),
+                            transcript: jobs[i].transcript.as_deref(),
+                        })
+                        .collect();
+                    aligner.cuts_of_many(&inputs, &mut |k, cuts, said| {
+                        let i = with[k];
+                        let file = jobs[i].audio.display().to_string();
+                        let warnings = said
+                            .into_iter()
+                            .map(|w| {
+                                if w.starts_with(&file) {
+                                    w
+                                } else {
+                                    format!("{file}: {w}")
+                                }
+                            })
+                            .collect();
+                        let cuts = cuts.map_err(|e| name_file(e, &jobs[i].audio));
+                        done(i, FileCuts { cuts, warnings });
+                    });
+                }
+                for i in without {
+                    let job = &jobs[i];
+                    let mut warnings = Vec::new();
+                    let cuts = xsheet_capture::read_all_16k(&job.audio).and_then(|clip| {
+                        warnings.extend(clip.warnings().iter().map(ToString::to_string));
+                        recognizer
+                            .phones(&clip.samples)
+                            .map(|phones| Cuts {
+                                phones,
+                                ..Cuts::default()
+                            })
+                            .map_err(|e| name_file(e, &job.audio))
+                    });
+                    done(i, FileCuts { cuts, warnings });
                 }
             }
             Inner::Given(source) => {

@@ -97,7 +97,9 @@ pub enum LiveSource {
 
 /// The streaming recogniser of a session.
 pub enum LiveRecognizer {
-    /// By name: `pocketsphinx-allphone` (or `allphone`), PocketSphinx's allphone search.
+    /// By name: `pocketsphinx-allphone` (or `allphone`), PocketSphinx's allphone search;
+    /// `acoustic` or `acoustic:NAME` (with decoder settings, `acoustic:NAME,lag=6`), the
+    /// acoustic model of `models/acoustic/` ([`xsheet_acoustic::Spec`]).
     Named(String),
     /// Any streaming source (a [`Replay`](xsheet_recognize::streaming::Replay) of known cuts,
     /// say).
@@ -132,9 +134,12 @@ impl LiveRecognizer {
                     let model = xsheet_recognize::PocketSphinx::model()?;
                     Ok(Box::new(StreamingPhones::new(&model)?))
                 }
+                name if xsheet_acoustic::is_acoustic(name) => {
+                    Ok(Box::new(xsheet_acoustic::source_by_name(name)?))
+                }
                 other => Err(Error::Config(format!(
-                    "no streaming recogniser named '{other}' (there is '{ALLPHONE}'; any other \
-                     is given as a StreamingSource)"
+                    "no streaming recogniser named '{other}' (there are '{ALLPHONE}', 'acoustic' \
+                     and 'acoustic:NAME'; any other is given as a StreamingSource)"
                 ))),
             },
         }

@@ -90,6 +90,16 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 /// Streams every file at real-time pace at `delay_ms` (the default allphone recogniser, the
 /// default engine settings, fallback hold) and compares.
 pub fn latency_row(wavs: &[PathBuf], delay_ms: f64) -> Result<LatencyRow, Error> {
+    latency_row_with(wavs, delay_ms, super::ALLPHONE)
+}
+
+/// [`latency_row`] with the streaming recogniser named `recognizer` (as
+/// [`LiveRecognizer::Named`](super::LiveRecognizer::Named) takes it).
+pub fn latency_row_with(
+    wavs: &[PathBuf],
+    delay_ms: f64,
+    recognizer: &str,
+) -> Result<LatencyRow, Error> {
     let keymap = KeyMap::default();
     let mut row = LatencyRow {
         delay_ms,
@@ -108,6 +118,7 @@ pub fn latency_row(wavs: &[PathBuf], delay_ms: f64) -> Result<LatencyRow, Error>
                 delay: delay_ms / 1000.0,
                 fallback: Fallback::Hold,
                 keep_cuts: true,
+                recognizer: super::LiveRecognizer::Named(recognizer.to_string()),
                 ..LiveOptions::default()
             },
             |f| {
