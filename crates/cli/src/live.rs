@@ -283,6 +283,10 @@ pub struct BenchLatencyArgs {
     /// (acoustic:NAME,lag=6,min=3,penalty=2,scale=1).
     #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::ALLPHONE)]
     pub recognizer: String,
+    /// Also compare every live frame with what `xsheet sync FILE` draws (the default ears, no
+    /// transcript): the same_as_sync column.
+    #[arg(long)]
+    pub against_sync: bool,
 }
 
 /// Streams every file at real-time pace for each delay and prints the latency/accuracy curve.
@@ -290,12 +294,21 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
     let wavs = bench::corpus_wavs(&args.corpus, args.limit)?;
     // same_picture: the frame shows what the offline frame shows (mouth image, eyes, emotion);
     // identical: every field, the engine's phone numbering included.
-    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tcpu_per_audio_s\toverruns\tfiles");
+    let sync = if args.against_sync {
+        let (frames, notices) = bench::sync_frames(&wavs)?;
+        for n in notices {
+            crate::warn(&n);
+        }
+        Some(frames)
+    } else {
+        None
+    };
+    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tsame_as_sync\tcpu_per_audio_s\toverruns\tfiles");
     for &d in &args.delay_ms {
-        let row = bench::latency_row_with(&wavs, d, &args.recognizer)?;
+        let row = bench::latency_row_with(&wavs, d, &args.recognizer, sync.as_deref())?;
         let total = row.frames.max(1) as f64;
         println!(
-            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{:.3}\t{}\t{}",
+            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{}\t{:.3}\t{}\t{}",
             row.p50_ms,
             row.p95_ms,
             row.max_ms,
@@ -305,6 +318,14 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
                 format!(
                     "{:.1}%",
                     100.0 * row.keyframe_ok as f64 / row.keyframe_checked as f64
+                )
+            } else {
+                "-".into()
+            },
+            if row.sync_checked > 0 {
+                format!(
+                    "{:.1}%",
+                    100.0 * row.same_as_sync as f64 / row.sync_checked as f64
                 )
             } else {
                 "-".into()

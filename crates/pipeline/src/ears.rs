@@ -410,3 +410,35 @@ fn name_file(e: Error, path: &Path) -> Error {
         other => other.in_file(path),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn acoustic_recognisers_are_chosen_by_name() {
+        let c: RecognizerChoice = "acoustic:gru-r3,lag=4".parse().expect("acoustic");
+        match c {
+            RecognizerChoice::Acoustic(spec) => {
+                assert_eq!(spec.model, "gru-r3");
+                assert_eq!(spec.decoder.lag, 4);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            "acoustic".parse::<RecognizerChoice>(),
+            Ok(RecognizerChoice::Acoustic(_))
+        ));
+        let e = "acoustic,bogus=1"
+            .parse::<RecognizerChoice>()
+            .expect_err("bad setting");
+        assert!(e.to_string().contains("bogus"), "{e}");
+        // A model that is not installed is said when the ears load, naming where it looked.
+        let e = Ears::new(&EarsOptions {
+            recognizer: "acoustic:not-installed".parse().expect("name"),
+            ..EarsOptions::default()
+        })
+        .expect_err("missing model");
+        assert!(e.to_string().contains("not-installed"), "{e}");
+    }
+}

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use xsheet_core::{Cuts, Error, KeyMap};
+use xsheet_core::{Cuts, Error, Frame, KeyMap};
 use xsheet_rules::{Config, Fallback, Provenance};
 
 use super::{LiveFrame, LiveOptions, LiveSource};
@@ -44,6 +44,36 @@ pub struct LatencyRow {
     /// Of the frames whose image differs from offline: how many differ first in `from`, in
     /// `to`, in `offset`, and how many have another phone.
     pub differ: [usize; 4],
+    /// Frames compared with what `xsheet sync` draws for the file (the best offline result:
+    /// its default ears, no transcript), when those frames were given ([`sync_frames`]).
+    pub sync_checked: usize,
+    /// Of those, frames showing the same mouth image and eyes.
+    pub same_as_sync: usize,
+}
+
+/// The frames `xsheet sync FILE` draws for each file (the default ears, no transcript: Whisper
+/// when its model is installed, else PocketSphinx's words, saying so in the notices returned),
+/// for [`latency_row_with`] to compare the live frames with.
+pub fn sync_frames(wavs: &[PathBuf]) -> Result<(Vec<Vec<Frame>>, Vec<String>), Error> {
+    let mut syncer = crate::Syncer::new(&crate::SyncOptions::default())?;
+    let notices = syncer.notices().to_vec();
+    let jobs: Vec<crate::Job> = wavs
+        .iter()
+        .map(|w| crate::Job {
+            audio: w.clone(),
+            transcript: None,
+        })
+        .collect();
+    let mut out: Vec<Result<Vec<Frame>, Error>> = (0..wavs.len())
+        .map(|_| Err(Error::Config("no result".into())))
+        .collect();
+    syncer.sync_files(&jobs, |i, r, _| out[i] = r.map(|s| s.animation.frames));
+    let frames = out
+        .into_iter()
+        .zip(wavs)
+        .map(|(r, w)| r.map_err(|e| e.in_file(w)))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((frames, notices))
 }
 
 /// The WAVs of a folder, sorted, at most `limit` of them.
@@ -90,15 +120,17 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 /// Streams every file at real-time pace at `delay_ms` (the default allphone recogniser, the
 /// default engine settings, fallback hold) and compares.
 pub fn latency_row(wavs: &[PathBuf], delay_ms: f64) -> Result<LatencyRow, Error> {
-    latency_row_with(wavs, delay_ms, super::ALLPHONE)
+    latency_row_with(wavs, delay_ms, super::ALLPHONE, None)
 }
 
 /// [`latency_row`] with the streaming recogniser named `recognizer` (as
-/// [`LiveRecognizer::Named`](super::LiveRecognizer::Named) takes it).
+/// [`LiveRecognizer::Named`](super::LiveRecognizer::Named) takes it), and, when given, each
+/// file's frames from `xsheet sync` ([`sync_frames`], in the order of `wavs`) to compare with.
 pub fn latency_row_with(
     wavs: &[PathBuf],
     delay_ms: f64,
     recognizer: &str,
+    sync: Option<&[Vec<Frame>]>,
 ) -> Result<LatencyRow, Error> {
     let keymap = KeyMap::default();
     let mut row = LatencyRow {
@@ -108,7 +140,7 @@ pub fn latency_row_with(
     };
     let mut lat = Vec::new();
     let (mut cpu, mut audio) = (0.0, 0.0);
-    for wav in wavs {
+    for (n, wav) in wavs.iter().enumerate() {
         let c0 = cpu_seconds();
         let mut frames: Vec<LiveFrame> = Vec::new();
         let stats = super::run(
@@ -165,6 +197,13 @@ pub fn latency_row_with(
             }
             if let Some(l) = lf.latency_ms {
                 lat.push(l);
+            }
+        }
+        if let Some(s) = sync.and_then(|s| s.get(n)) {
+            for (lf, g) in frames.iter().zip(s) {
+                row.sync_checked += 1;
+                row.same_as_sync +=
+                    usize::from(lf.frame.image() == g.image() && lf.frame.eyes == g.eyes);
             }
         }
         let phn = wav.with_extension("phn");
