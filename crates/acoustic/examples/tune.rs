@@ -88,13 +88,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let frames = (f.duration * 30.0).round() as usize;
             for i in 0..frames {
                 let t = (i as f64 + 0.5) / 30.0;
-                let fr = (((t - 0.0075) / 0.01).floor().max(0.0) as usize).min(lab.len().saturating_sub(1));
+                let fr = (((t - 0.0075) / 0.01).floor().max(0.0) as usize)
+                    .min(lab.len().saturating_sub(1));
                 let Some(&p) = lab.get(fr) else { continue };
                 kn += 1;
                 kok += usize::from(key(p) == key(phone_at(&f.reference, t)));
             }
         }
-        (100.0 * ok as f64 / n.max(1) as f64, 100.0 * kok as f64 / kn.max(1) as f64)
+        (
+            100.0 * ok as f64 / n.max(1) as f64,
+            100.0 * kok as f64 / kn.max(1) as f64,
+        )
     };
     let classes = net.classes().to_vec();
     let (a, k) = score(&|f: &File| {
