@@ -26,6 +26,12 @@ pub const MAX_RIGHT_CONTEXT: usize = 3;
 
 const LAYERNORM_EPS: f32 = 1e-5;
 
+/// The largest width a layer may have (values per frame).
+const MAX_DIM: usize = 1 << 14;
+
+/// The largest kernel, and the largest dilation, of a conv1d.
+const MAX_KERNEL: usize = 64;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FrontEndDesc {
@@ -310,6 +316,7 @@ impl Weights<'_> {
                 p.shape
             )));
         }
+        // A layer's sizes are bounded (MAX_DIM, MAX_KERNEL): the product cannot overflow.
         let len: usize = shape.iter().product();
         let end = p
             .offset
@@ -352,6 +359,19 @@ impl Network {
     /// SHA-256, every shape, and that the front end is the one implemented here.
     pub fn load(json: &Path) -> Result<Network, Error> {
         let text = read(json, "an acoustic model description, NAME.json")?;
+        Network::from_bytes(json, &text, |bin| {
+            read(bin, "the model's weights, little-endian f32")
+        })
+    }
+
+    /// A model from the text of its description (`json` names it in messages and is where
+    /// the weights file is looked for beside) and `weights`, which reads the weights file the
+    /// description names. Every check of [`Network::load`] is made.
+    pub fn from_bytes(
+        json: &Path,
+        text: &[u8],
+        weights: impl FnOnce(&Path) -> Result<Vec<u8>, Error>,
+    ) -> Result<Network, Error> {
         let desc: ModelDesc = serde_json::from_slice(&text).map_err(|e| Error::Json {
             path: json.to_path_buf(),
             message: e.to_string(),
@@ -421,7 +441,7 @@ impl Network {
             .parent()
             .unwrap_or(Path::new("."))
             .join(&desc.weights_file);
-        let bytes = read(&bin_path, "the model's weights, little-endian f32")?;
+        let bytes = weights(&bin_path)?;
         let found = hex(&Sha256::digest(&bytes));
         if !found.eq_ignore_ascii_case(desc.weights_sha256.trim()) {
             return Err(Error::Checksum {
@@ -455,9 +475,14 @@ impl Network {
         let mut dim = N_MELS;
         for (i, l) in desc.layers.iter().enumerate() {
             let need = |field: Option<usize>, name: &str| {
-                field.filter(|&v| v > 0).ok_or_else(|| {
+                let most = if matches!(name, "kernel" | "dilation") {
+                    MAX_KERNEL
+                } else {
+                    MAX_DIM
+                };
+                field.filter(|&v| v > 0 && v <= most).ok_or_else(|| {
                     invalid(format!(
-                        "layer {i} ({}): '{name}' must be given, a positive integer",
+                        "layer {i} ({}): '{name}' must be given, an integer from 1 to {most}",
                         l.kind
                     ))
                 })
