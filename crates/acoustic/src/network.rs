@@ -372,7 +372,7 @@ impl Network {
         text: &[u8],
         weights: impl FnOnce(&Path) -> Result<Vec<u8>, Error>,
     ) -> Result<Network, Error> {
-        let desc: ModelDesc = serde_json::from_slice(&text).map_err(|e| Error::Json {
+        let desc: ModelDesc = serde_json::from_slice(text).map_err(|e| Error::Json {
             path: json.to_path_buf(),
             message: e.to_string(),
         })?;
