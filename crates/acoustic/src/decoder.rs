@@ -40,8 +40,11 @@ impl Default for DecoderConfig {
 pub const DEFAULT_LAG: usize = 6;
 /// The default shortest phone, frames.
 pub const DEFAULT_MIN_FRAMES: usize = 3;
-/// The default switch penalty (natural log).
-pub const DEFAULT_SWITCH_PENALTY: f32 = 2.0;
+/// The default switch penalty (natural log). Chosen on the fixtures (4 eSpeak clips with exact
+/// timings, `examples/tune.rs`, the first trained GRU and TDNN): lag 6, min 3, penalty 4, scale 1
+/// gave the best keyframe accuracy for both (87.2% and 86.6%, against 85.5% and 84.9% at
+/// penalty 2 and 83.8% and 84.4% for the frames' argmax).
+pub const DEFAULT_SWITCH_PENALTY: f32 = 4.0;
 
 /// The most states the decoder handles (backpointers are `u16`).
 const MAX_STATES: usize = u16::MAX as usize;

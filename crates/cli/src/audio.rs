@@ -42,7 +42,7 @@ pub struct EarsArgs {
     /// default), whisper (Whisper's words, aligned), words (PocketSphinx's word decoder, then
     /// phone alignment), phones (allphone decoding, less accurate), or acoustic / acoustic:NAME
     /// (the streaming acoustic model of models/acoustic/ over the whole file; decoder settings
-    /// may follow: acoustic:NAME,lag=6,min=3,penalty=2,scale=1).
+    /// may follow: acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
     #[arg(long, default_value = "auto")]
     pub recognizer: String,
     /// The Whisper model: tiny.en (default), base, or a path to a ggml file.

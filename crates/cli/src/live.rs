@@ -77,7 +77,7 @@ pub struct LiveArgs {
     pub cuts: Option<PathBuf>,
     /// The streaming recogniser: pocketsphinx-allphone (the default), acoustic (the default
     /// model of models/acoustic/) or acoustic:NAME, with any decoder settings
-    /// (acoustic:NAME,lag=6,min=3,penalty=2,scale=1).
+    /// (acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
     #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::ALLPHONE)]
     pub recognizer: String,
 }
@@ -280,7 +280,7 @@ pub struct BenchLatencyArgs {
     pub limit: Option<usize>,
     /// The streaming recogniser: pocketsphinx-allphone (the default), acoustic (the default
     /// model of models/acoustic/) or acoustic:NAME, with any decoder settings
-    /// (acoustic:NAME,lag=6,min=3,penalty=2,scale=1).
+    /// (acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
     #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::ALLPHONE)]
     pub recognizer: String,
     /// Also compare every live frame with what `xsheet sync FILE` draws (the default ears, no
