@@ -166,3 +166,55 @@ fn offline_is_the_stream_fed_whole() {
     assert_eq!(short.len(), 1);
     assert!((short[0].end - 100.0 / 16_000.0).abs() < 1e-12);
 }
+
+/// The shipped model (models/acoustic/default, from tools/train) on the fixtures, against their
+/// exact eSpeak timings (fixtures/*.json): the contract holds, and the keyframe of the
+/// committed phone is right on most 30 fps frames (the share `xsheet bench latency` counts).
+/// The fixtures were also where the decoder's defaults were chosen, so this guards against a
+/// regression, not a measure of accuracy (timit-dev is, in the README).
+#[test]
+fn the_trained_model_hears_the_fixtures() {
+    let json = root().join("models/acoustic/default.json");
+    if !json.is_file() {
+        eprintln!("skipped: no trained model at {}", json.display());
+        return;
+    }
+    let net = Network::load(&json).unwrap_or_else(|e| panic!("{e}"));
+    let keymap = xsheet_core::KeyMap::default();
+    let key = |p: xsheet_core::Phone| keymap.spec(p).first(true).get();
+    let (mut ok, mut n) = (0usize, 0usize);
+    for wav in fixtures() {
+        let reference =
+            xsheet_cuts::read_file(&wav.with_extension("json"), None, &Default::default())
+                .expect("fixture cuts")
+                .cuts
+                .phones;
+        let audio = xsheet_capture::read_all_16k(&wav).expect("wav");
+        let mut src = AcousticSource::new(net.clone(), DecoderConfig::default()).expect("source");
+        let (cuts, _) = stream(&mut src, &audio.samples, 320);
+        contiguous(&cuts, audio.samples.len() as f64 / 16_000.0);
+        let at = |cuts: &[PhoneCut], t: f64| {
+            cuts.iter()
+                .find(|c| c.start <= t && t < c.end)
+                .map(|c| c.phone)
+        };
+        let (mut fok, mut fnn) = (0, 0);
+        for i in 0..(audio.duration_secs() * 30.0).round() as usize {
+            let t = (i as f64 + 0.5) / 30.0;
+            if let (Some(a), Some(b)) = (at(&cuts, t), at(&reference, t)) {
+                fnn += 1;
+                fok += usize::from(key(a) == key(b));
+            }
+        }
+        eprintln!(
+            "{}: keyframes {fok}/{fnn} right",
+            wav.file_name()
+                .map_or_else(Default::default, |f| f.to_string_lossy())
+        );
+        ok += fok;
+        n += fnn;
+    }
+    let share = ok as f64 / n.max(1) as f64;
+    eprintln!("all fixtures: {:.1}% of {n} frames", 100.0 * share);
+    assert!(share >= 0.75, "{:.1}% keyframes right", 100.0 * share);
+}
