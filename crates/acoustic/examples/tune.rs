@@ -115,6 +115,60 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect()
     });
     println!("argmax\t\t\t\tphone {a:.1}%\tkeyframe {k:.1}%");
+    // The keyframe with the most posterior mass, then its likeliest phone.
+    let (a, k) = score(&|f: &File| {
+        f.logits
+            .iter()
+            .map(|l| {
+                let mut mass = [0.0f32; 16];
+                let m = l.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                for (i, &x) in l.iter().enumerate() {
+                    mass[usize::from(key(classes[i])) % 16] += (x - m).exp();
+                }
+                let best = (0..16).max_by(|&a, &b| mass[a].total_cmp(&mass[b])).unwrap_or(0);
+                let i = l
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| usize::from(key(classes[*i])) % 16 == best)
+                    .max_by(|a, b| a.1.total_cmp(b.1))
+                    .map_or(0, |(i, _)| i);
+                classes[i]
+            })
+            .collect()
+    });
+    println!("key-mass argmax\t\t\tphone {a:.1}%\tkeyframe {k:.1}%");
+    // Posteriors over priors (the mean posterior over these files, no labels used).
+    let mut prior = vec![0.0f64; classes.len()];
+    let mut frames = 0usize;
+    for f in &files {
+        for l in &f.logits {
+            let m = l.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let z: f32 = l.iter().map(|&x| (x - m).exp()).sum();
+            for (p, &x) in prior.iter_mut().zip(l) {
+                *p += f64::from((x - m).exp() / z);
+            }
+            frames += 1;
+        }
+    }
+    let log_prior: Vec<f32> = prior.iter().map(|p| ((p / frames.max(1) as f64).max(1e-6)).ln() as f32).collect();
+    for alpha in [0.25f32, 0.5, 0.75, 1.0] {
+        let (a, k) = score(&|f: &File| {
+            f.logits
+                .iter()
+                .map(|l| {
+                    let i = l
+                        .iter()
+                        .zip(&log_prior)
+                        .map(|(x, p)| x - alpha * p)
+                        .enumerate()
+                        .max_by(|a, b| a.1.total_cmp(&b.1))
+                        .map_or(0, |(i, _)| i);
+                    classes[i]
+                })
+                .collect()
+        });
+        println!("argmax over prior^{alpha}\t\t\tphone {a:.1}%\tkeyframe {k:.1}%");
+    }
     println!("lag\tmin\tpenalty\tscale\tphone\tkeyframe");
     for lag in [3usize, 6, 10] {
         for min in [1usize, 2, 3, 4] {
