@@ -125,7 +125,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 for (i, &x) in l.iter().enumerate() {
                     mass[usize::from(key(classes[i])) % 16] += (x - m).exp();
                 }
-                let best = (0..16).max_by(|&a, &b| mass[a].total_cmp(&mass[b])).unwrap_or(0);
+                let best = (0..16)
+                    .max_by(|&a, &b| mass[a].total_cmp(&mass[b]))
+                    .unwrap_or(0);
                 let i = l
                     .iter()
                     .enumerate()
@@ -150,7 +152,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             frames += 1;
         }
     }
-    let log_prior: Vec<f32> = prior.iter().map(|p| ((p / frames.max(1) as f64).max(1e-6)).ln() as f32).collect();
+    let log_prior: Vec<f32> = prior
+        .iter()
+        .map(|p| ((p / frames.max(1) as f64).max(1e-6)).ln() as f32)
+        .collect();
     for alpha in [0.25f32, 0.5, 0.75, 1.0] {
         let (a, k) = score(&|f: &File| {
             f.logits

@@ -27,7 +27,11 @@ fn acoustic_by_name_live_and_offline() {
     assert!((session.lookahead() - 0.1075).abs() < 1e-12);
     session.push(&audio.samples, 16_000).expect("push");
     session.finish_input();
-    let frames = (&mut session).map(|f| f.expect("frame")).count();
+    let mut frames = 0usize;
+    for f in &mut session {
+        f.expect("frame");
+        frames += 1;
+    }
     let stats = session.stop().expect("stop");
     assert_eq!(frames as u64, stats.frames);
     assert_eq!(frames, (audio.duration_secs() * 30.0).round() as usize);
