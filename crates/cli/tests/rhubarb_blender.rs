@@ -6,27 +6,13 @@
 //! Needs `blender` on PATH (Debian's 3.4.1, installed by tools/setup); without it the test says
 //! so and passes without running.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use serde_json::Value;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod rhubarb_common;
 
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("mkdir");
-    for entry in std::fs::read_dir(from).expect("read_dir") {
-        let entry = entry.expect("entry");
-        let target = to.join(entry.file_name());
-        if entry.file_type().expect("type").is_dir() {
-            copy_dir(&entry.path(), &target);
-        } else {
-            std::fs::copy(entry.path(), &target).expect("copy");
-        }
-    }
-}
+use rhubarb_common::{copy_dir, root, run_driver};
 
 /// (shape, start, end) of each cue in Rhubarb JSON.
 fn cues_of(json: &Value) -> Vec<(String, f64, f64)> {
@@ -110,27 +96,18 @@ fn blender_add_on_runs_xsheet_as_rhubarb() {
         "import": dir.join("movie.json"),
     });
     let result_path = dir.join("result.json");
-    let run = Command::new("blender")
-        .args(["-b", "--factory-startup", "--python"])
-        .arg(root().join("tests/integrations/blender_drive.py"))
-        .env("XSHEET_ADDON_DIR", &addon)
-        .env("XSHEET_AUDIO", &audio)
-        .env("XSHEET_RESULT", &result_path)
-        .env("XSHEET_OUTPUTS", outputs.to_string())
-        .current_dir(&dir)
-        .output()
-        .expect("run blender");
-    let log =
-        String::from_utf8_lossy(&run.stdout).into_owned() + &String::from_utf8_lossy(&run.stderr);
-    let result: Value = serde_json::from_str(
-        &std::fs::read_to_string(&result_path)
-            .unwrap_or_else(|_| panic!("no result; Blender said:\n{log}")),
-    )
-    .expect("result JSON");
-    assert!(
-        run.status.success() && result.get("exception").is_none(),
-        "{}\n{log}",
-        result["exception"]
+    let (result, _) = run_driver(
+        Command::new("blender")
+            .args(["-b", "--factory-startup", "--python"])
+            .arg(root().join("tests/integrations/blender_drive.py"))
+            .env("XSHEET_ADDON_DIR", &addon)
+            .env("XSHEET_AUDIO", &audio)
+            .env("XSHEET_RESULT", &result_path)
+            .env("XSHEET_OUTPUTS", outputs.to_string())
+            .current_dir(&dir),
+        "Blender",
+        &result_path,
+        "exception",
     );
     assert_eq!(
         result["steps"],

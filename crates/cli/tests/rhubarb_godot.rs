@@ -16,7 +16,7 @@ use std::ffi::OsStr;
 use std::path::PathBuf;
 use std::process::Command;
 
-use rhubarb_common::{copy_dir, have, json_cues, preston_blair, root};
+use rhubarb_common::{copy_dir, have, json_cues, preston_blair, root, run_driver};
 use serde_json::Value;
 
 #[test]
@@ -68,26 +68,17 @@ fn godot_plugin_runs_xsheet_and_reads_its_tsv() {
             .collect::<Vec<_>>(),
     );
     let result_path = dir.join("result.json");
-    let run = Command::new("godot3-server")
-        .args(["-e", "--path"])
-        .arg(&project)
-        .env("XSHEET_EXE", &exe)
-        .env("XSHEET_JOBS", jobs_json.to_string())
-        .env("XSHEET_RESULT", &result_path)
-        .current_dir(&dir)
-        .output()
-        .expect("run godot3-server");
-    let log =
-        String::from_utf8_lossy(&run.stdout).into_owned() + &String::from_utf8_lossy(&run.stderr);
-    let result: Value = serde_json::from_str(
-        &std::fs::read_to_string(&result_path)
-            .unwrap_or_else(|_| panic!("no result; Godot said:\n{log}")),
-    )
-    .expect("result JSON");
-    assert!(
-        run.status.success() && result.get("error").is_none(),
-        "{}\n{log}",
-        result["error"]
+    let (result, log) = run_driver(
+        Command::new("godot3-server")
+            .args(["-e", "--path"])
+            .arg(&project)
+            .env("XSHEET_EXE", &exe)
+            .env("XSHEET_JOBS", jobs_json.to_string())
+            .env("XSHEET_RESULT", &result_path)
+            .current_dir(&dir),
+        "Godot",
+        &result_path,
+        "error",
     );
     let results = result["jobs"].as_array().expect("jobs");
     assert_eq!(results.len(), jobs.len(), "{log}");

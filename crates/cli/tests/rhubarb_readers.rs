@@ -42,7 +42,7 @@ use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
-use rhubarb_common::{have, json_cues, preston_blair, root, Cue, SENTENCES};
+use rhubarb_common::{have, json_cues, preston_blair, root, run_driver, Cue, SENTENCES};
 use serde_json::Value;
 
 fn python() -> PathBuf {
@@ -231,23 +231,14 @@ fn openfacefx_reads_every_format() {
     let jobs_path = dir.join("jobs.json");
     std::fs::write(&jobs_path, list.to_string()).expect("jobs");
     let result_path = dir.join("result.json");
-    let read = Command::new(&python)
-        .arg(root().join("tests/integrations/openfacefx_read.py"))
-        .arg(&jobs_path)
-        .arg(&result_path)
-        .output()
-        .expect("run python");
-    let said =
-        String::from_utf8_lossy(&read.stdout).into_owned() + &String::from_utf8_lossy(&read.stderr);
-    let result: Value = serde_json::from_str(
-        &std::fs::read_to_string(&result_path)
-            .unwrap_or_else(|_| panic!("no result; python said:\n{said}")),
-    )
-    .expect("result JSON");
-    assert!(
-        read.status.success() && result.get("exception").is_none(),
-        "{}\n{said}",
-        result["exception"].as_str().unwrap_or_default()
+    let (result, _) = run_driver(
+        Command::new(&python)
+            .arg(root().join("tests/integrations/openfacefx_read.py"))
+            .arg(&jobs_path)
+            .arg(&result_path),
+        "python",
+        &result_path,
+        "exception",
     );
     let files = result["files"].as_array().expect("files");
     assert_eq!(files.len(), jobs.len());
@@ -353,29 +344,20 @@ fn blender_lipsync_importer_reads_our_dat() {
             .collect::<Vec<_>>(),
     );
     let result_path = dir.join("blender-result.json");
-    let run = Command::new("blender")
-        .args(["-b", "--factory-startup", "--python"])
-        .arg(root().join("tests/integrations/blender_lipsync_importer_drive.py"))
-        .env(
-            "XSHEET_ADDON_DIR",
-            root().join("tests/integrations/blender_lipsync_importer"),
-        )
-        .env("XSHEET_JOBS", list.to_string())
-        .env("XSHEET_RESULT", &result_path)
-        .current_dir(dir)
-        .output()
-        .expect("run blender");
-    let log =
-        String::from_utf8_lossy(&run.stdout).into_owned() + &String::from_utf8_lossy(&run.stderr);
-    let result: Value = serde_json::from_str(
-        &std::fs::read_to_string(&result_path)
-            .unwrap_or_else(|_| panic!("no result; Blender said:\n{log}")),
-    )
-    .expect("result JSON");
-    assert!(
-        run.status.success() && result.get("exception").is_none(),
-        "{}\n{log}",
-        result["exception"].as_str().unwrap_or_default()
+    let (result, _) = run_driver(
+        Command::new("blender")
+            .args(["-b", "--factory-startup", "--python"])
+            .arg(root().join("tests/integrations/blender_lipsync_importer_drive.py"))
+            .env(
+                "XSHEET_ADDON_DIR",
+                root().join("tests/integrations/blender_lipsync_importer"),
+            )
+            .env("XSHEET_JOBS", list.to_string())
+            .env("XSHEET_RESULT", &result_path)
+            .current_dir(dir),
+        "Blender",
+        &result_path,
+        "exception",
     );
     eprintln!("LipSync Importer: {}", result["register"]);
     let got = result["jobs"].as_array().expect("jobs");

@@ -88,3 +88,25 @@ pub fn preston_blair(shape: &str) -> &'static str {
         other => panic!("not a Rhubarb shape: {other}"),
     }
 }
+
+/// Runs a driver program (`cmd`, named `who` in messages) that writes what it found as JSON to
+/// `result`: that JSON and everything the program printed, after checking that it succeeded
+/// and that the JSON has no `error_key` (the driver's report of an exception).
+pub fn run_driver(cmd: &mut Command, who: &str, result: &Path, error_key: &str) -> (Value, String) {
+    let run = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("{who} does not start: {e}"));
+    let log =
+        String::from_utf8_lossy(&run.stdout).into_owned() + &String::from_utf8_lossy(&run.stderr);
+    let found: Value = serde_json::from_str(
+        &std::fs::read_to_string(result)
+            .unwrap_or_else(|_| panic!("no result; {who} said:\n{log}")),
+    )
+    .expect("result JSON");
+    assert!(
+        run.status.success() && found.get(error_key).is_none(),
+        "{}\n{log}",
+        found[error_key]
+    );
+    (found, log)
+}
