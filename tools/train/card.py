@@ -37,7 +37,7 @@ lines = [
     f"A streaming frame classifier: 16 kHz audio in, a posterior over xsheet's 41 phones (the "
     f"`xsheet_core::Phone` set, `pau` = silence) every 10 ms out, with a fixed lookahead of "
     f"{doc['right_context']} frames ({doc['right_context'] * 10 + 12.5} ms past the frame's centre). "
-    f"Format `xsheet-acoustic-1` (/work/notes/acoustic.md, crates/acoustic), trained by tools/train.",
+    f"Format `xsheet-acoustic-1` (docs/ACOUSTIC.md, crates/acoustic), trained by tools/train.",
     "",
     "## Network",
     "",

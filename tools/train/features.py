@@ -1,4 +1,4 @@
-"""The log-mel front end of the streaming acoustic model, exactly as /work/notes/acoustic.md
+"""The log-mel front end of the streaming acoustic model, exactly as docs/ACOUSTIC.md
 (the contract with crates/acoustic) states it, in numpy. Checked against librosa by vectors.py.
 
 Frame t covers samples [160 t, 160 t + 400); periodic Hann window; 512-point FFT; power spectrum;

@@ -1,5 +1,5 @@
 """The two network designs, as lists of layers in the exact form of the model file
-(xsheet-acoustic-1, /work/notes/acoustic.md), with a JAX forward pass over [B][T][F] batches.
+(xsheet-acoustic-1, docs/ACOUSTIC.md), with a JAX forward pass over [B][T][F] batches.
 
 conv1d: output at frame t uses inputs t + right - (kernel-1)*dilation + j*dilation, j = 0..kernel-1;
 frames before the start are zeros (and, in training over a whole sequence, frames after its end).

@@ -1,4 +1,4 @@
-//! The streaming log-mel front end, exactly as the model contract (`notes/acoustic.md`) says:
+//! The streaming log-mel front end, exactly as the model contract (`docs/ACOUSTIC.md`) says:
 //! 25 ms periodic-Hann frames every 10 ms, a 512-point FFT, 40 HTK-mel triangles from 20 to
 //! 7600 Hz (librosa's `filters.mel(..., htk=True, norm=None)`), natural log floored at 1e-10.
 //!

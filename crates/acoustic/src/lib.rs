@@ -11,7 +11,7 @@
 //! (`xsheet live --recognizer acoustic`); [`AcousticRecognizer`] runs the same over a whole
 //! recording as a [`PhonemeSource`](xsheet_recognize::PhonemeSource)
 //! (`xsheet cuts --recognizer acoustic`). The model files and the front end follow the contract
-//! in `notes/acoustic.md`: `models/acoustic/NAME.json` and `NAME.bin`. The delay a phone's
+//! in `docs/ACOUSTIC.md`: `models/acoustic/NAME.json` and `NAME.bin`. The delay a phone's
 //! commitment adds is [`AcousticSource::commit_delay`]: (lag + R) × 10 ms + 17.5 ms.
 //! Nothing is allocated per frame once a source is made.
 
