@@ -22,6 +22,8 @@ pub struct ps_seg_t {
 }
 
 extern "C" {
+    /// Points the process-wide log at `path` (sphinxbase's err.h), closing the file before.
+    pub fn err_set_logfile(path: *const c_char) -> i32;
     pub fn ps_args() -> *const arg_t;
     pub fn cmd_ln_parse_r(
         inout: *mut cmd_ln_t,

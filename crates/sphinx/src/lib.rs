@@ -105,7 +105,7 @@ impl std::fmt::Debug for Decoder {
 impl Decoder {
     /// A decoder configured with `-name value` pairs, as `pocketsphinx_continuous` takes them
     /// (`[("-hmm", "..."), ("-dict", "...")]`). Logging goes to `/dev/null` unless `-logfn` is
-    /// given.
+    /// given (the log is the process's, not the decoder's: `-logfn` moves it for all).
     pub fn new(args: &[(&str, &str)]) -> Result<Decoder, Error> {
         let mut owned: Vec<CString> = Vec::with_capacity(args.len() * 2 + 2);
         let mut has_log = false;
@@ -115,8 +115,7 @@ impl Decoder {
             owned.push(cstring("option value", value)?);
         }
         if !has_log {
-            owned.push(cstring("option", "-logfn")?);
-            owned.push(cstring("option", "/dev/null")?);
+            quiet_log();
         }
         let argv: Vec<*const std::os::raw::c_char> = owned.iter().map(|s| s.as_ptr()).collect();
         let argc = i32::try_from(argv.len())
@@ -135,6 +134,10 @@ impl Decoder {
                     .join(" ")
             )));
         }
+        // One decoder starts or ends at a time: ps_init points PocketSphinx's one, global log
+        // at `-logfn`, closing the file it wrote to before, so two threads starting decoders
+        // at once closed the same FILE twice and hung in glibc's stdio locks.
+        let _one_at_a_time = lifecycle_lock();
         // SAFETY: `config` is a valid configuration; ps_init retains it, so we release ours.
         let ps = unsafe {
             let ps = ffi::ps_init(config);
@@ -328,9 +331,33 @@ impl Drop for Decoder {
         if self.in_utt {
             let _ = self.end();
         }
+        let _one_at_a_time = lifecycle_lock();
         // SAFETY: we own the one reference to the decoder.
         unsafe {
             ffi::ps_free(self.ps.as_ptr());
         }
     }
+}
+
+/// Sends PocketSphinx's process-wide log to `/dev/null`, once. Given to every decoder as
+/// `-logfn`, each `ps_init` closed the file the others were still writing to.
+#[allow(unsafe_code)]
+fn quiet_log() {
+    static QUIET: std::sync::Once = std::sync::Once::new();
+    QUIET.call_once(|| {
+        let _one_at_a_time = lifecycle_lock();
+        // SAFETY: a valid C string; the library opens the file and keeps its own handle.
+        unsafe {
+            ffi::err_set_logfile(c"/dev/null".as_ptr());
+        }
+    });
+}
+
+/// Held while a decoder starts or is freed: PocketSphinx's log file is process-wide state.
+fn lifecycle_lock() -> std::sync::MutexGuard<'static, ()> {
+    static LIFECYCLE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    // The guarded data is `()`: a panic while it was held leaves nothing to repair.
+    LIFECYCLE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
