@@ -38,7 +38,13 @@ if committed.exists():
 models = [Path(p) for p in sys.argv[1:]] or sorted((ROOT / "models/acoustic").glob("*.json"))
 for m in models:
     doc, layers, params = export.read_model(m)
-    x = (ours - np.array(doc["mean"], np.float32)) / np.array(doc["std"], np.float32)
+    vec = ROOT / "crates/acoustic/tests/data" / f"{doc['name']}.vectors.json"
+    inputs = ours
+    if doc["front_end"].get("kind") == "whisper-encoder":
+        # Encoder frames: the committed vectors' if there are any, else fixed random ones.
+        inputs = (np.array(json.loads(vec.read_text())["features"], np.float32) if vec.exists()
+                  else np.random.default_rng(0).normal(size=(50, doc["front_end"]["dim"])).astype(np.float32))
+    x = (inputs - np.array(doc["mean"], np.float32)) / np.array(doc["std"], np.float32)
     import jax.numpy as jnp
     import model
 
@@ -46,7 +52,6 @@ for m in models:
     rl = reference.forward(layers, params, x)
     d = np.abs(jl - rl).max()
     check(d < 1e-3, f"{m.name}: JAX forward equals the numpy reference (max |diff| {d:.2e})")
-    vec = ROOT / "crates/acoustic/tests/data" / f"{doc['name']}.vectors.json"
     if vec.exists():
         v = json.loads(vec.read_text())
         dv = np.abs(np.array(v["logits"]) - jl).max()

@@ -39,24 +39,50 @@ def load_corpus(corpus, xsheet):
             raise RuntimeError(f"{wav}: {sr} Hz")
         cuts, _ = make_data.convert_cuts(xsheet, wav.with_suffix(".phn"))
         f = features.log_mel(x)
-        items.append((wav.stem, f, featurize.frame_labels(cuts, len(f))))
+        items.append((wav.stem, f, featurize.frame_labels(cuts, len(f)), wav))
     return items
+
+
+def whisper_inputs(doc, items):
+    """A Whisper-probe model's input for each utterance: its encoder frames (crates/whisper's
+    streaming encoder, the `whisper_features` example), repeated onto the 10 ms frames (frame t,
+    centred at 0.01 t + 0.0125 s, takes the encoder frame centred nearest, 0.02 k s)."""
+    import subprocess
+    import tempfile
+
+    import whisper_data
+
+    fe = doc["front_end"]
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([whisper_data.features_bin(), str(fe["window"]), str(fe["hop"]), str(fe["lookahead"]),
+                        str(fe["layers"]), tmp] + [str(w) for *_, w in items], check=True, stdout=subprocess.DEVNULL)
+        for stem, f, lab, _ in items:
+            enc = np.fromfile(Path(tmp) / f"{stem}.f32", dtype="<f4").reshape(-1, fe["dim"])
+            k = np.clip(np.round((0.01 * np.arange(len(f)) + 0.0125) / 0.02).astype(int), 0, len(enc) - 1)
+            out.append((enc, k))
+    return out
 
 
 def score(json_path, items):
     doc, layers, params = export.read_model(json_path)
     params = [{k: jnp.asarray(v) for k, v in p.items()} for p in params]
     fwd = jax.jit(lambda p, x: model.forward(layers, p, x))
+    whisper = whisper_inputs(doc, items) if doc["front_end"].get("kind") == "whisper-encoder" else None
     key = np.array(phonetab.frame_key_of_class())
     mean, std = np.array(doc["mean"], np.float32), np.array(doc["std"], np.float32)
     ph = kc = ks = n = 0
     onehot = np.eye(9)[key][:, 1:]  # [41][8]: class -> keyframe 1..8
     per_class = np.zeros((41, 2))
-    for _, f, lab in items:
-        x = (f - mean) / std
-        pad = (-len(x)) % 256
-        x = np.concatenate([x, np.zeros((pad, x.shape[1]), np.float32)])
-        lg = np.asarray(fwd(params, jnp.asarray(x[None])))[0][: len(f)]
+    for i, (_, f, lab, _) in enumerate(items):
+        if whisper:
+            enc, k = whisper[i]
+            lg = np.asarray(model.forward(layers, params, jnp.asarray(((enc - mean) / std)[None])))[0][k]
+        else:
+            x = (f - mean) / std
+            pad = (-len(x)) % 256
+            x = np.concatenate([x, np.zeros((pad, x.shape[1]), np.float32)])
+            lg = np.asarray(fwd(params, jnp.asarray(x[None])))[0][: len(f)]
         pred = lg.argmax(-1)
         lab = lab.astype(np.int64)
         ph += int((pred == lab).sum())

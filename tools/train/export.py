@@ -15,7 +15,7 @@ import phones
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def write_model(out_dir, name, layers, params, mean, std, trained):
+def write_model(out_dir, name, layers, params, mean, std, trained, front_end=None):
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     chunks, offset, jlayers = [], 0, []
@@ -35,7 +35,7 @@ def write_model(out_dir, name, layers, params, mean, std, trained):
         "format": "xsheet-acoustic-1",
         "name": name,
         "classes": phones.classes(),
-        "front_end": features.FRONT_END,
+        "front_end": front_end or features.FRONT_END,
         "mean": [float(v) for v in mean],
         "std": [float(v) for v in std],
         "right_context": model.right_context(layers),
@@ -84,6 +84,9 @@ def write_vectors(json_path, out_path):
 
     doc, layers, params = read_model(json_path)
     y = love_samples()
+    fe = doc["front_end"]
+    if fe.get("kind") == "whisper-encoder":
+        return write_whisper_vectors(doc, layers, params, out_path)
     feats = features.log_mel(y)
     x = (feats - np.asarray(doc["mean"], np.float32)) / np.asarray(doc["std"], np.float32)
     logits = np.asarray(model.forward(layers, params, jnp.asarray(x[None])))[0]
@@ -101,6 +104,40 @@ def write_vectors(json_path, out_path):
                 "right_context frames see zeros past the end",
         "features": np.round(feats[:n].astype(np.float64), 6).tolist(),
         "logits": np.round(logits[:n].astype(np.float64), 6).tolist(),
+    }
+    Path(out_path).parent.mkdir(parents=True, exist_ok=True)
+    Path(out_path).write_text(json.dumps(vec) + "\n")
+
+
+def write_whisper_vectors(doc, layers, params, out_path):
+    """A Whisper-probe model: the encoder frames of the whole of love.wav, as crates/whisper's
+    streaming encoder gives them (the `whisper_features` example), and the JAX head's logits."""
+    import subprocess
+    import tempfile
+
+    import jax.numpy as jnp
+
+    import whisper_data
+
+    fe = doc["front_end"]
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([whisper_data.features_bin(), str(fe["window"]), str(fe["hop"]), str(fe["lookahead"]),
+                        str(fe["layers"]), tmp, str(ROOT / "fixtures/love.wav")], check=True,
+                       stdout=subprocess.DEVNULL)
+        feats = np.fromfile(Path(tmp) / "love.f32", dtype="<f4").reshape(-1, fe["dim"])
+    x = (feats - np.asarray(doc["mean"], np.float32)) / np.asarray(doc["std"], np.float32)
+    logits = np.asarray(model.forward(layers, params, jnp.asarray(x[None])))[0]
+    vec = {
+        "model": doc["name"],
+        "weights_sha256": doc["weights_sha256"],
+        "audio": "fixtures/love.wav, the whole file (15601 samples, 16 kHz mono), streamed and finished",
+        "front_end": fe,
+        "frames": int(len(feats)),
+        "right_context": doc["right_context"],
+        "note": "features: Whisper tiny.en encoder frames (20 ms) from crates/whisper's streaming encoder "
+                "with the installed q8_0 model; logits: the head, by JAX, on those frames",
+        "features": np.round(feats.astype(np.float64), 6).tolist(),
+        "logits": np.round(logits.astype(np.float64), 6).tolist(),
     }
     Path(out_path).parent.mkdir(parents=True, exist_ok=True)
     Path(out_path).write_text(json.dumps(vec) + "\n")

@@ -11,6 +11,7 @@ import numpy as np
 
 N_CLASSES = 41
 N_MELS = 40
+WHISPER_DIM = 384
 
 
 def design(name, tiny=False):
@@ -42,7 +43,16 @@ def design(name, tiny=False):
             {"type": "gru", "in": c, "hidden": h},
             {"type": "linear", "in": h, "out": N_CLASSES},
         ]
-    raise ValueError(f"unknown design {name!r} (tdnn or gru)")
+    if name == "probe":
+        # Over Whisper tiny.en's encoder frames (whisper_data.py): one hidden layer, per frame
+        # (the encoder has already looked across the window).
+        h = 32 if tiny else 256
+        return [
+            {"type": "linear", "in": WHISPER_DIM, "out": h},
+            {"type": "relu"},
+            {"type": "linear", "in": h, "out": N_CLASSES},
+        ]
+    raise ValueError(f"unknown design {name!r} (tdnn, gru or probe)")
 
 
 def right_context(layers):

@@ -1,6 +1,6 @@
 """Trains one design on featurize.py's output and exports it (xsheet-acoustic-1).
 
-  train.py --feats FILE.npz --design tdnn|gru --name NAME --out DIR [--steps N] [--tiny]
+  train.py --feats FILE.npz --design tdnn|gru|probe --name NAME --out DIR [--steps N] [--tiny]
            [--batch 16] [--chunk 400] [--lr 2e-3] [--max-minutes M] [--seed 0]
 
 Batches: each epoch the sequences are shuffled and joined into one stream, cut into chunks of
@@ -27,7 +27,7 @@ import model
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--feats", required=True)
-    ap.add_argument("--design", required=True, choices=["tdnn", "gru"])
+    ap.add_argument("--design", required=True, choices=["tdnn", "gru", "probe"])
     ap.add_argument("--name", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--steps", type=int, default=2000)
@@ -127,7 +127,14 @@ def main():
         "wall_minutes": round(minutes, 1), "framework": f"jax {jax.__version__}, optax {optax.__version__}, CPU",
         "threads": os.environ.get("XLA_FLAGS", ""), "log": log,
     }
-    export.write_model(a.out, a.name, layers, params, mean, std, trained)
+    front_end = None
+    if "stream" in d.files:
+        w, h, l, n_layers = (int(v) for v in d["stream"])
+        front_end = {"kind": "whisper-encoder", "model": "tiny.en", "window": w, "hop": h,
+                     "lookahead": l, "layers": n_layers, "dim": int(feats.shape[1])}
+        trained["front_end_note"] = ("Whisper tiny.en encoder frames (20 ms) on a sliding window, "
+                                     "computed by crates/whisper's encoder (whisper_data.py)")
+    export.write_model(a.out, a.name, layers, params, mean, std, trained, front_end=front_end)
     print(f"train: wrote {Path(a.out) / (a.name + '.json')}", file=sys.stderr)
 
 

@@ -109,8 +109,11 @@ pub fn find_model(name: &str) -> Result<Network, Error> {
 pub struct Spec {
     /// The model's name.
     pub model: String,
-    /// The decoder's settings.
+    /// The decoder's settings: those given in the name, on the decoder's defaults.
     pub decoder: DecoderConfig,
+    /// The settings the name gives (`lag`, `min`, `penalty`, `scale`); the others are the
+    /// model file's own (its `decoder`), else the decoder's defaults.
+    pub given: Vec<&'static str>,
 }
 
 /// The prefix of every acoustic recogniser name.
@@ -146,6 +149,7 @@ impl std::str::FromStr for Spec {
             None => DEFAULT_MODEL.to_string(),
         };
         let mut decoder = DecoderConfig::default();
+        let mut given = Vec::new();
         for p in parts {
             let (k, v) = p
                 .split_once('=')
@@ -158,23 +162,56 @@ impl std::str::FromStr for Spec {
                 v.parse::<f32>()
                     .map_err(|_| bad(format!("{k}={v}: a number")))
             };
-            match k {
-                "lag" => decoder.lag = int()?,
-                "min" => decoder.min_frames = int()?,
-                "penalty" => decoder.switch_penalty = real()?,
-                "scale" => decoder.scale = real()?,
+            let key = match k {
+                "lag" => {
+                    decoder.lag = int()?;
+                    "lag"
+                }
+                "min" => {
+                    decoder.min_frames = int()?;
+                    "min"
+                }
+                "penalty" => {
+                    decoder.switch_penalty = real()?;
+                    "penalty"
+                }
+                "scale" => {
+                    decoder.scale = real()?;
+                    "scale"
+                }
                 _ => return Err(bad(format!("unknown setting '{k}'"))),
-            }
+            };
+            given.push(key);
         }
-        Ok(Spec { model, decoder })
+        Ok(Spec {
+            model,
+            decoder,
+            given,
+        })
     }
 }
 
 impl Spec {
     /// The streaming source it names: the model found by name ([`find_model`]) and the
-    /// decoder.
+    /// decoder, with the settings given in the name over the model file's own.
     pub fn source(&self) -> Result<AcousticSource, xsheet_core::Error> {
-        AcousticSource::new(find_model(&self.model)?, self.decoder)
+        let net = find_model(&self.model)?;
+        let config = self.decoder_for(&net);
+        AcousticSource::new(net, config)
+    }
+
+    /// The decoder settings for `net`: the name's, then the model file's.
+    pub fn decoder_for(&self, net: &Network) -> DecoderConfig {
+        let mut c = net.decoder_config();
+        for k in &self.given {
+            match *k {
+                "lag" => c.lag = self.decoder.lag,
+                "min" => c.min_frames = self.decoder.min_frames,
+                "penalty" => c.switch_penalty = self.decoder.switch_penalty,
+                _ => c.scale = self.decoder.scale,
+            }
+        }
+        c
     }
 }
 
@@ -196,6 +233,7 @@ mod tests {
             .parse()
             .expect("full");
         assert_eq!(s.model, "gru-v1");
+        assert_eq!(s.given, ["lag", "min", "penalty", "scale"]);
         assert_eq!(
             s.decoder,
             DecoderConfig {

@@ -28,5 +28,5 @@ pub use find::{
     find_model, is_acoustic, model_dirs, model_names, source_by_name, Spec, DEFAULT_MODEL,
 };
 pub use frontend::FrontEnd;
-pub use network::Network;
+pub use network::{Input, Network, WhisperFront};
 pub use source::{AcousticRecognizer, AcousticSource};

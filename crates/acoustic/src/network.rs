@@ -15,6 +15,7 @@ use serde::Deserialize;
 use sha2::{Digest, Sha256};
 use xsheet_core::Phone;
 
+use crate::decoder::DecoderConfig;
 use crate::error::Error;
 use crate::frontend::{self, N_MELS};
 
@@ -33,8 +34,57 @@ const MAX_DIM: usize = 1 << 14;
 const MAX_KERNEL: usize = 64;
 
 #[derive(Deserialize)]
+#[serde(untagged)]
+enum FrontEndDesc {
+    Whisper(WhisperDesc),
+    Mel(MelDesc),
+}
+
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct FrontEndDesc {
+struct WhisperDesc {
+    kind: String,
+    model: String,
+    window: usize,
+    hop: usize,
+    lookahead: usize,
+    layers: usize,
+    dim: usize,
+}
+
+/// What a model's input frames are.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Input {
+    /// The log-mel of [`crate::frontend`], one frame per 10 ms.
+    LogMel,
+    /// Whisper's encoder on a sliding window (`xsheet_whisper::encoder`), one frame per 20 ms.
+    Whisper(WhisperFront),
+}
+
+/// A Whisper encoder front end, as a model file names it (mel frames of 10 ms).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WhisperFront {
+    /// The Whisper model (`tiny.en`), installed by `tools/setup`.
+    pub model: String,
+    /// Mel frames encoded at a time.
+    pub window: usize,
+    /// Mel frames between encodings.
+    pub hop: usize,
+    /// Mel frames heard past the newest encoder frame kept.
+    pub lookahead: usize,
+    /// Encoder blocks run.
+    pub layers: usize,
+    /// Values per encoder frame.
+    pub dim: usize,
+}
+
+/// The `kind` of a Whisper front end in a model file.
+pub const WHISPER_KIND: &str = "whisper-encoder";
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MelDesc {
     sample_rate: u32,
     window: usize,
     hop: usize,
@@ -81,6 +131,18 @@ struct ModelDesc {
     weights_sha256: String,
     #[serde(default)]
     trained: serde_json::Value,
+    /// The decoder settings the model was made for (any left out are the decoder's defaults).
+    #[serde(default)]
+    decoder: Option<DecoderDesc>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DecoderDesc {
+    lag: Option<usize>,
+    min: Option<usize>,
+    penalty: Option<f32>,
+    scale: Option<f32>,
 }
 
 /// One layer, with its weights and its streaming state.
@@ -275,6 +337,9 @@ impl Layer {
 #[derive(Debug, Clone)]
 pub struct Network {
     name: String,
+    decoder: DecoderConfig,
+    input: Input,
+    input_dim: usize,
     classes: Vec<Phone>,
     mean: Vec<f32>,
     inv_std: Vec<f32>,
@@ -383,22 +448,48 @@ impl Network {
         if desc.format != FORMAT {
             return Err(invalid(format!("format '{}', not '{FORMAT}'", desc.format)));
         }
-        let fe = &desc.front_end;
-        let same = fe.sample_rate == frontend::SAMPLE_RATE
-            && fe.window == frontend::WINDOW
-            && fe.hop == frontend::HOP
-            && fe.n_fft == frontend::N_FFT
-            && fe.n_mels == N_MELS
-            && fe.f_min == frontend::F_MIN
-            && fe.f_max == frontend::F_MAX
-            && fe.log_floor == frontend::LOG_FLOOR;
-        if !same {
-            return Err(invalid(
-                "its front_end is not the one implemented here (16000 Hz, window 400, hop 160, \
-                 n_fft 512, 40 mels, 20-7600 Hz, log floor 1e-10)"
-                    .into(),
-            ));
-        }
+        let (input, input_dim) = match &desc.front_end {
+            FrontEndDesc::Mel(fe) => {
+                let same = fe.sample_rate == frontend::SAMPLE_RATE
+                    && fe.window == frontend::WINDOW
+                    && fe.hop == frontend::HOP
+                    && fe.n_fft == frontend::N_FFT
+                    && fe.n_mels == N_MELS
+                    && fe.f_min == frontend::F_MIN
+                    && fe.f_max == frontend::F_MAX
+                    && fe.log_floor == frontend::LOG_FLOOR;
+                if !same {
+                    return Err(invalid(
+                        "its front_end is not the one implemented here (16000 Hz, window 400, \
+                         hop 160, n_fft 512, 40 mels, 20-7600 Hz, log floor 1e-10)"
+                            .into(),
+                    ));
+                }
+                (Input::LogMel, N_MELS)
+            }
+            FrontEndDesc::Whisper(w) => {
+                if w.kind != WHISPER_KIND {
+                    return Err(invalid(format!(
+                        "front_end kind '{}', not '{WHISPER_KIND}'",
+                        w.kind
+                    )));
+                }
+                if w.dim == 0 || w.dim > MAX_DIM {
+                    return Err(invalid(format!("front_end dim {} (1 to {MAX_DIM})", w.dim)));
+                }
+                (
+                    Input::Whisper(WhisperFront {
+                        model: w.model.clone(),
+                        window: w.window,
+                        hop: w.hop,
+                        lookahead: w.lookahead,
+                        layers: w.layers,
+                        dim: w.dim,
+                    }),
+                    w.dim,
+                )
+            }
+        };
         let mut classes = Vec::with_capacity(desc.classes.len());
         for (i, c) in desc.classes.iter().enumerate() {
             let p = Phone::from_arpabet(c)
@@ -416,18 +507,18 @@ impl Network {
         if classes.is_empty() {
             return Err(invalid("no classes".into()));
         }
-        if desc.mean.len() != N_MELS || desc.std.len() != N_MELS {
+        if desc.mean.len() != input_dim || desc.std.len() != input_dim {
             return Err(invalid(format!(
-                "mean and std must have {N_MELS} values each, not {} and {}",
+                "mean and std must have {input_dim} values each, not {} and {}",
                 desc.mean.len(),
                 desc.std.len()
             )));
         }
-        if let Some(i) = (0..N_MELS)
+        if let Some(i) = (0..input_dim)
             .find(|&i| !(desc.mean[i].is_finite() && desc.std[i].is_finite() && desc.std[i] > 0.0))
         {
             return Err(invalid(format!(
-                "mel bin {i}: mean {} and std {} (a positive, finite std is needed)",
+                "input {i}: mean {} and std {} (a positive, finite std is needed)",
                 desc.mean[i], desc.std[i]
             )));
         }
@@ -472,7 +563,7 @@ impl Network {
             json,
         };
         let mut layers = Vec::with_capacity(desc.layers.len());
-        let mut dim = N_MELS;
+        let mut dim = input_dim;
         for (i, l) in desc.layers.iter().enumerate() {
             let need = |field: Option<usize>, name: &str| {
                 let most = if matches!(name, "kernel" | "dilation") {
@@ -606,10 +697,22 @@ impl Network {
                 a.max(b)
             })
             .max()
-            .unwrap_or(N_MELS)
-            .max(N_MELS);
+            .unwrap_or(input_dim)
+            .max(input_dim);
+        let mut decoder = DecoderConfig::default();
+        if let Some(d) = &desc.decoder {
+            decoder.lag = d.lag.unwrap_or(decoder.lag);
+            decoder.min_frames = d.min.unwrap_or(decoder.min_frames);
+            decoder.switch_penalty = d.penalty.unwrap_or(decoder.switch_penalty);
+            decoder.scale = d.scale.unwrap_or(decoder.scale);
+            crate::decoder::Decoder::new(&classes, decoder)
+                .map_err(|e| invalid(format!("its decoder settings: {e}")))?;
+        }
         Ok(Network {
             name: desc.name,
+            decoder,
+            input,
+            input_dim,
             classes,
             inv_std: desc.std.iter().map(|s| 1.0 / s).collect(),
             mean: desc.mean,
@@ -627,6 +730,22 @@ impl Network {
     /// The model's name (from its description).
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The decoder settings the model file asks for (the decoder's defaults where it is
+    /// silent).
+    pub fn decoder_config(&self) -> DecoderConfig {
+        self.decoder
+    }
+
+    /// What its input frames are.
+    pub fn input(&self) -> &Input {
+        &self.input
+    }
+
+    /// Values per input frame.
+    pub fn input_dim(&self) -> usize {
+        self.input_dim
     }
 
     /// The phones its outputs stand for, in output order.
@@ -656,10 +775,11 @@ impl Network {
         self.frames_out
     }
 
-    /// One frame of log-mel features (unnormalised, as [`FrontEnd`](crate::FrontEnd) gives
-    /// them) in; `logits` is called with the logits of the frame `R` before it, once there is
-    /// one.
-    pub fn push(&mut self, features: &[f32; N_MELS], logits: impl FnMut(&[f32])) {
+    /// One input frame (unnormalised, as the front end gives it: [`Network::input_dim`]
+    /// values; missing ones read as the mean) in; `logits` is called with the logits of the
+    /// frame `R` before it, once there is one.
+    pub fn push(&mut self, features: &[f32], logits: impl FnMut(&[f32])) {
+        self.a[..self.input_dim].fill(0.0);
         for ((a, &x), (m, s)) in self
             .a
             .iter_mut()

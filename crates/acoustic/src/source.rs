@@ -1,36 +1,128 @@
 //! The acoustic model as a streaming phoneme source ([`AcousticSource`]), and the same run
 //! over a whole recording as an offline one ([`AcousticRecognizer`]).
 //!
-//! Frame `t` (centred at `(160 t + 200) / 16000` s) stands for the 10 ms around its centre, so a
-//! phone that starts at frame `t` starts at `(160 t + 120) / 16000` s, half-way between the
-//! centres of frames `t - 1` and `t` (the first phone at 0). A phone is committed when the
-//! first frame of the phone after it is: the decoder's lag after that frame's logits, which
-//! need the audio up to `R` frames after it.
+//! The decoder works in frames of 10 ms. With the log-mel front end, frame `t` (centred at
+//! `(160 t + 200) / 16000` s) stands for the 10 ms around its centre, so a phone that starts at
+//! frame `t` starts at `(160 t + 120) / 16000` s, half-way between the centres of frames `t - 1`
+//! and `t` (the first phone at 0). With Whisper's encoder, encoder frame `k` (centred at
+//! `320 k / 16000` s) stands for the 20 ms around its centre, and its logits are the decoder's
+//! frames `2 k` and `2 k + 1`: decoder frame `t` is `[160 (t - 1), 160 t)`. A phone is committed
+//! when the first frame of the phone after it is: the decoder's lag after that frame's logits,
+//! which need the audio up to `R` network frames after it, and the front end's own delay.
 
 use xsheet_core::{Alphabet, Cuts, Error, Phone, PhoneCut};
 use xsheet_recognize::streaming::StreamingSource;
 use xsheet_recognize::{Audio, PhonemeSource};
 
+use xsheet_whisper::encoder::{Encoder, StreamConfig, StreamingEncoder};
+
 use crate::decoder::{Decoder, DecoderConfig};
 use crate::frontend::{FrontEnd, HOP, WINDOW};
-use crate::network::Network;
+use crate::network::{Input, Network, WhisperFront};
 
 const RATE: f64 = 16_000.0;
 
-/// Where the phone starting at frame `t` starts, in seconds.
-fn boundary(t: u64) -> f64 {
-    if t == 0 {
-        0.0
-    } else {
-        (t as f64 * HOP as f64 + (WINDOW / 2 - HOP / 2) as f64) / RATE
+/// What turns samples into the network's input frames. (The log-mel front end's 1.3 kB are
+/// kept inline: one source holds one front end, for its whole life.)
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
+enum Front {
+    Mel(FrontEnd),
+    Whisper(Box<StreamingEncoder>),
+}
+
+impl Front {
+    fn new(input: &Input) -> Result<Front, Error> {
+        match input {
+            Input::LogMel => Ok(Front::Mel(FrontEnd::new())),
+            Input::Whisper(w) => Ok(Front::Whisper(Box::new(whisper_encoder(w)?))),
+        }
     }
+
+    /// Decoder frames (10 ms) per network frame.
+    fn repeat(&self) -> usize {
+        match self {
+            Front::Mel(_) => 1,
+            Front::Whisper(_) => 2,
+        }
+    }
+
+    fn timing(&self) -> Timing {
+        match self {
+            Front::Mel(_) => Timing::Mel,
+            Front::Whisper(_) => Timing::Whisper,
+        }
+    }
+
+    /// Samples from the start of a network frame's span to when its input is out, and samples
+    /// per network frame.
+    fn delay_and_step(&self) -> (usize, usize) {
+        match self {
+            Front::Mel(_) => (WINDOW - (WINDOW / 2 - HOP / 2), HOP),
+            Front::Whisper(e) => {
+                let c = e.config();
+                // The span starts 160 samples before the centre, settled (hop + lookahead)
+                // mel frames and 199 samples after it.
+                (HOP + (c.hop + c.lookahead) * HOP + 199, 2 * HOP)
+            }
+        }
+    }
+
+    fn reset(&mut self) {
+        match self {
+            Front::Mel(f) => f.reset(),
+            Front::Whisper(e) => e.reset(),
+        }
+    }
+}
+
+/// Where decoder frames lie in time, by front end.
+#[derive(Debug, Clone, Copy)]
+enum Timing {
+    Mel,
+    Whisper,
+}
+
+impl Timing {
+    /// Where the phone starting at decoder frame `t` starts, in seconds.
+    fn boundary(self, t: u64) -> f64 {
+        if t == 0 {
+            return 0.0;
+        }
+        let samples = match self {
+            Timing::Mel => t as f64 * HOP as f64 + (WINDOW / 2 - HOP / 2) as f64,
+            Timing::Whisper => (t - 1) as f64 * HOP as f64,
+        };
+        samples / RATE
+    }
+}
+
+/// Whisper's encoder as a model file asks for it, from the installed Whisper model.
+fn whisper_encoder(w: &WhisperFront) -> Result<StreamingEncoder, Error> {
+    let (path, _) = xsheet_whisper::models::resolve(&w.model)?;
+    let encoder = Encoder::load(&path, w.window)?;
+    if encoder.n_state() != w.dim {
+        return Err(Error::Config(format!(
+            "{}: its encoder frames have {} values, the acoustic model takes {}",
+            path.display(),
+            encoder.n_state(),
+            w.dim
+        )));
+    }
+    let config = StreamConfig {
+        window: w.window,
+        hop: w.hop,
+        lookahead: w.lookahead,
+        layers: w.layers,
+    };
+    Ok(StreamingEncoder::new(encoder, config)?)
 }
 
 /// Streaming phone recognition with an acoustic model: features, network, fixed-lag decoder.
 #[derive(Debug, Clone)]
 pub struct AcousticSource {
     name: String,
-    front: FrontEnd,
+    front: Front,
     net: Network,
     decoder: Decoder,
     fed: u64,
@@ -40,6 +132,7 @@ pub struct AcousticSource {
 
 /// The committed-phone state the callbacks update.
 struct Commit<'a> {
+    timing: Timing,
     open: &'a mut Option<(Phone, f64)>,
     out: &'a mut Vec<PhoneCut>,
 }
@@ -49,7 +142,7 @@ impl Commit<'_> {
         match *self.open {
             Some((p, _)) if p == phone => {}
             Some((p, start)) => {
-                let b = boundary(t);
+                let b = self.timing.boundary(t);
                 self.out.push(PhoneCut::new(p, start, b));
                 *self.open = Some((phone, b));
             }
@@ -59,12 +152,13 @@ impl Commit<'_> {
 }
 
 impl AcousticSource {
-    /// A source running `net` with the decoder `config`.
+    /// A source running `net` with the decoder `config`, on the front end the model names
+    /// (a Whisper encoder is loaded from the installed Whisper model).
     pub fn new(net: Network, config: DecoderConfig) -> Result<AcousticSource, Error> {
         let decoder = Decoder::new(net.classes(), config)?;
         Ok(AcousticSource {
             name: format!("xsheet-acoustic-{}", net.name()),
-            front: FrontEnd::new(),
+            front: Front::new(net.input())?,
             net,
             decoder,
             fed: 0,
@@ -91,12 +185,19 @@ impl AcousticSource {
         self.open = None;
     }
 
-    /// The delay from a phone's end to its commitment, exactly: the decoder's lag and the
-    /// network's right context R in frames, plus the 17.5 ms from a phone's start (half a hop
-    /// before its first frame's centre) to the end of that frame's window.
+    /// The longest delay from a phone's end to its commitment: the decoder's lag (10 ms
+    /// frames) and the network's right context R (network frames), plus the time from the
+    /// start of a frame's span to when the front end has its input out: with the log-mel, the
+    /// 17.5 ms from a phone's start (half a hop before its first frame's centre) to the end of
+    /// that frame's window; with Whisper's encoder, 10 ms to the frame's centre, then
+    /// (hop + lookahead) mel frames and 199 samples.
     pub fn commit_delay(&self) -> f64 {
-        let frames = self.decoder.config().lag + self.net.right_context();
-        (frames * HOP + WINDOW - (WINDOW / 2 - HOP / 2)) as f64 / RATE
+        let (front, step) = self.front.delay_and_step();
+        let lag = self.decoder.config().lag;
+        // With two decoder frames per network frame, a lag that ends in the first half of a
+        // network frame still waits for the whole of it.
+        let lag_samples = lag.div_ceil(self.front.repeat()) * step;
+        (lag_samples + self.net.right_context() * step + front) as f64 / RATE
     }
 
     fn tentative(&self, tentative: &mut Vec<PhoneCut>) {
@@ -108,7 +209,7 @@ impl AcousticSource {
             match cur {
                 Some((q, _)) if q == p => {}
                 Some((q, start)) => {
-                    let b = boundary(first + i as u64);
+                    let b = self.front.timing().boundary(first + i as u64);
                     tentative.push(PhoneCut::new(q, start, b));
                     cur = Some((p, b));
                 }
@@ -150,15 +251,21 @@ impl StreamingSource for AcousticSource {
             open,
             ..
         } = self;
+        let repeat = front.repeat();
         let mut commit = Commit {
+            timing: front.timing(),
             open,
             out: committed,
         };
-        front.push(samples, |features| {
-            net.push(features, |logits| {
+        let mut logits = |logits: &[f32]| {
+            for _ in 0..repeat {
                 decoder.push(logits, |t, p| commit.frame(t, p));
-            });
-        });
+            }
+        };
+        match front {
+            Front::Mel(f) => f.push(samples, |features| net.push(features, &mut logits)),
+            Front::Whisper(e) => e.push(samples, |_, features| net.push(features, &mut logits))?,
+        }
         self.fed += samples.len() as u64;
         self.tentative(tentative);
         Ok(())
@@ -167,13 +274,27 @@ impl StreamingSource for AcousticSource {
     fn finish(&mut self, committed: &mut Vec<PhoneCut>) -> Result<(), Error> {
         let now = StreamingSource::time(self);
         let AcousticSource {
-            net, decoder, open, ..
+            front,
+            net,
+            decoder,
+            open,
+            ..
         } = self;
+        let repeat = front.repeat();
         let mut commit = Commit {
+            timing: front.timing(),
             open,
             out: committed,
         };
-        net.finish(|logits| decoder.push(logits, |t, p| commit.frame(t, p)));
+        let mut logits = |logits: &[f32]| {
+            for _ in 0..repeat {
+                decoder.push(logits, |t, p| commit.frame(t, p));
+            }
+        };
+        if let Front::Whisper(e) = front {
+            e.finish(|_, features| net.push(features, &mut logits))?;
+        }
+        net.finish(&mut logits);
         decoder.finish(|t, p| commit.frame(t, p));
         match commit.open.take() {
             Some((p, start)) if now > start => commit.out.push(PhoneCut::new(p, start, now)),

@@ -129,7 +129,34 @@ fn shapes_that_do_not_add_up_are_refused() {
             Box::new(|v| v["layers"][0]["type"] = Value::from("lstm")),
             "unknown type 'lstm'",
         ),
-        (Box::new(|v| v["std"][3] = Value::from(0.0)), "mel bin 3"),
+        (Box::new(|v| v["std"][3] = Value::from(0.0)), "input 3"),
+        // A Whisper front end that is not one.
+        (
+            Box::new(|v| {
+                v["front_end"] = serde_json::json!({"kind": "whisper-decoder", "model": "tiny.en",
+                    "window": 64, "hop": 8, "lookahead": 2, "layers": 3, "dim": 40})
+            }),
+            "front_end kind 'whisper-decoder'",
+        ),
+        (
+            Box::new(|v| {
+                v["front_end"] = serde_json::json!({"kind": "whisper-encoder", "model": "tiny.en",
+                    "window": 64, "hop": 8, "lookahead": 2, "layers": 3, "dim": 0})
+            }),
+            "front_end dim 0",
+        ),
+        (
+            Box::new(|v| v["decoder"] = serde_json::json!({"min": 0})),
+            "its decoder settings",
+        ),
+        // Whisper's 384 values, but the file's 40 mean values.
+        (
+            Box::new(|v| {
+                v["front_end"] = serde_json::json!({"kind": "whisper-encoder", "model": "tiny.en",
+                    "window": 64, "hop": 8, "lookahead": 2, "layers": 3, "dim": 384})
+            }),
+            "mean and std must have 384 values",
+        ),
         (Box::new(|v| v["format"] = Value::from("onnx")), "format"),
         (
             Box::new(|v| v["weights_file"] = Value::from("../elsewhere.bin")),

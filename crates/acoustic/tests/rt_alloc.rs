@@ -1,7 +1,8 @@
 //! The real-time path allocates nothing: a counting global allocator (the pattern of
 //! crates/live/tests/rt_alloc.rs) watches `AcousticSource::feed` — front end, network, decoder,
 //! committed and tentative phones — in the steady state, on real speech, in capture-sized
-//! chunks, for both random-init models (a GRU and a dilated TDNN).
+//! chunks, for both random-init models (a GRU and a dilated TDNN) and the shipped model over
+//! Whisper's encoder (skipped, said, when Whisper tiny.en is not installed).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -52,6 +53,9 @@ fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {
     (r, ALLOCS.with(Cell::get))
 }
 
+/// The shipped model over Whisper's encoder (its matrix products, attention, log-mel).
+const WHISPER_PROBE: &str = "whisper-probe";
+
 #[test]
 fn the_counter_counts() {
     let (v, n) = count(|| vec![1u8; 100]);
@@ -63,10 +67,22 @@ fn the_counter_counts() {
 fn feeding_never_allocates_in_the_steady_state() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let audio = xsheet_capture::read_all_16k(root.join("../../fixtures/movie.wav")).expect("wav");
-    for model in ["random-gru", "random-tdnn"] {
-        let net = Network::load(&root.join(format!("tests/data/{model}.json")))
-            .unwrap_or_else(|e| panic!("{e}"));
-        let mut src = AcousticSource::new(net, DecoderConfig::default()).expect("source");
+    for model in ["random-gru", "random-tdnn", WHISPER_PROBE] {
+        let net = if model == WHISPER_PROBE {
+            xsheet_acoustic::find_model(model).unwrap_or_else(|e| panic!("{e}"))
+        } else {
+            Network::load(&root.join(format!("tests/data/{model}.json")))
+                .unwrap_or_else(|e| panic!("{e}"))
+        };
+        let mut src = match AcousticSource::new(net, DecoderConfig::default()) {
+            Ok(s) => s,
+            // Only the Whisper encoder's model can be missing (tools/setup installs it).
+            Err(e) if model == WHISPER_PROBE => {
+                eprintln!("SKIPPED: {model}: {e}");
+                continue;
+            }
+            Err(e) => panic!("{model}: {e}"),
+        };
         // The caller's lists: room for what a session keeps (as the live session's are).
         let mut committed = Vec::with_capacity(100_000);
         let mut tentative = Vec::with_capacity(64);

@@ -16,7 +16,9 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 use xsheet_acoustic::frontend::N_MELS;
-use xsheet_acoustic::{FrontEnd, Network};
+use xsheet_acoustic::network::WHISPER_KIND;
+use xsheet_acoustic::{FrontEnd, Input, Network};
+use xsheet_whisper::encoder::{Encoder, StreamConfig, StreamingEncoder};
 
 fn data() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")
@@ -112,11 +114,11 @@ fn model_for(name: &str) -> Network {
     Network::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn run(net: &mut Network, features: impl IntoIterator<Item = [f32; N_MELS]>) -> Vec<Vec<f32>> {
+fn run<F: AsRef<[f32]>>(net: &mut Network, features: impl IntoIterator<Item = F>) -> Vec<Vec<f32>> {
     net.reset();
     let mut out = Vec::new();
     for f in features {
-        net.push(&f, |l| out.push(l.to_vec()));
+        net.push(f.as_ref(), |l| out.push(l.to_vec()));
     }
     net.finish(|l| out.push(l.to_vec()));
     out
@@ -149,6 +151,10 @@ fn network_equals_jax_on_the_test_vectors() {
         let v = read_json(&file);
         let name = v["model"].as_str().expect("model name");
         let mut net = model_for(name);
+        if v["front_end"]["kind"].as_str() == Some(WHISPER_KIND) {
+            whisper_probe(&mut net, &v, &samples);
+            continue;
+        }
         assert_eq!(
             v["samples"].as_u64(),
             Some(samples.len() as u64),
@@ -179,4 +185,51 @@ fn network_equals_jax_on_the_test_vectors() {
             logits.len()
         );
     }
+}
+
+/// A Whisper-probe model: the head on the vectors' encoder frames equals JAX's logits (1e-3);
+/// and, with the Whisper model installed, our streaming encoder gives those frames again (they
+/// were written by it: 1e-4, a check that the encoder and the stream did not change).
+fn whisper_probe(net: &mut Network, v: &Value, samples: &[f32]) {
+    let name = net.name().to_string();
+    let features = matrix(v, "features");
+    let logits = matrix(v, "logits");
+    let alone = run(net, &features);
+    let w1 = max_diff(
+        &alone,
+        &logits,
+        1e-3,
+        &format!("{name} on the vectors' encoder frames"),
+    );
+    eprintln!(
+        "{name}: logits on the vectors' encoder frames {w1:.2e} ({} frames)",
+        logits.len()
+    );
+    let Input::Whisper(w) = net.input().clone() else {
+        panic!("{name}: the vectors are a Whisper probe's, the model is not");
+    };
+    let path = match xsheet_whisper::models::resolve(&w.model) {
+        Ok((p, _)) => p,
+        Err(e) => {
+            eprintln!("SKIPPED: {name} end to end: {e}");
+            return;
+        }
+    };
+    let encoder = Encoder::load(&path, w.window).expect("encoder");
+    let config = StreamConfig {
+        window: w.window,
+        hop: w.hop,
+        lookahead: w.lookahead,
+        layers: w.layers,
+    };
+    let mut stream = StreamingEncoder::new(encoder, config).expect("stream");
+    let mut ours = Vec::new();
+    for c in samples.chunks(237) {
+        stream.push(c, |_, f| ours.push(f.to_vec())).expect("push");
+    }
+    stream.finish(|_, f| ours.push(f.to_vec())).expect("finish");
+    let w2 = max_diff(&ours, &features, 1e-4, &format!("{name} encoder frames"));
+    let end = run(net, &ours);
+    let w3 = max_diff(&end, &logits, 1e-3, &format!("{name} end to end"));
+    eprintln!("{name}: encoder frames {w2:.2e}, end to end {w3:.2e}");
 }

@@ -17,6 +17,8 @@
 mod bytes;
 pub mod convert;
 pub mod ct2;
+pub mod encoder;
+mod gemm;
 pub mod ggml;
 pub mod models;
 pub mod source;
