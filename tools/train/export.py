@@ -15,7 +15,7 @@ import phones
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def write_model(out_dir, name, layers, params, mean, std, trained, front_end=None):
+def write_model(out_dir, name, layers, params, mean, std, trained, front_end=None, decoder=None):
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     chunks, offset, jlayers = [], 0, []
@@ -45,6 +45,8 @@ def write_model(out_dir, name, layers, params, mean, std, trained, front_end=Non
         "n_params": offset,
         "trained": trained,
     }
+    if decoder:
+        doc["decoder"] = decoder
     (out_dir / f"{name}.json").write_text(json.dumps(doc, indent=1) + "\n")
     return doc
 

@@ -37,6 +37,7 @@ def main():
     ap.add_argument("--max-minutes", type=float, default=None, help="stop early (said) after this long")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tiny", action="store_true", help="the tiny design sizes (CI)")
+    ap.add_argument("--decoder", help="decoder settings the model file carries: lag=F,min=F,penalty=X,scale=X")
     a = ap.parse_args()
     t0 = time.time()
 
@@ -134,7 +135,13 @@ def main():
                      "lookahead": l, "layers": n_layers, "dim": int(feats.shape[1])}
         trained["front_end_note"] = ("Whisper tiny.en encoder frames (20 ms) on a sliding window, "
                                      "computed by crates/whisper's encoder (whisper_data.py)")
-    export.write_model(a.out, a.name, layers, params, mean, std, trained, front_end=front_end)
+    decoder = None
+    if a.decoder:
+        decoder = {}
+        for kv in a.decoder.split(","):
+            k, v = kv.split("=")
+            decoder[k] = int(v) if k in ("lag", "min") else float(v)
+    export.write_model(a.out, a.name, layers, params, mean, std, trained, front_end=front_end, decoder=decoder)
     print(f"train: wrote {Path(a.out) / (a.name + '.json')}", file=sys.stderr)
 
 

@@ -9,7 +9,7 @@ use crate::network::Network;
 use crate::source::AcousticSource;
 
 /// The model `acoustic` means when no name is given.
-pub const DEFAULT_MODEL: &str = "default";
+pub const DEFAULT_MODEL: &str = "whisper-probe";
 
 /// The folders searched for `NAME.json`, in order: `$XSHEET_ACOUSTIC` (a folder), the working
 /// directory's `models/acoustic`, the one beside the executable (and its parents up to three

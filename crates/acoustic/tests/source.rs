@@ -167,14 +167,14 @@ fn offline_is_the_stream_fed_whole() {
     assert!((short[0].end - 100.0 / 16_000.0).abs() < 1e-12);
 }
 
-/// The shipped model (models/acoustic/default, from tools/train) on the fixtures, against their
+/// The shipped log-mel model (models/acoustic/gru-r3, from tools/train) on the fixtures, against their
 /// exact eSpeak timings (fixtures/*.json): the contract holds, and the keyframe of the
 /// committed phone is right on most 30 fps frames (the share `xsheet bench latency` counts).
 /// The fixtures were also where the decoder's defaults were chosen, so this guards against a
 /// regression, not a measure of accuracy (timit-dev is, in the README).
 #[test]
 fn the_trained_model_hears_the_fixtures() {
-    let json = root().join("models/acoustic/default.json");
+    let json = root().join("models/acoustic/gru-r3.json");
     if !json.is_file() {
         eprintln!("skipped: no trained model at {}", json.display());
         return;
