@@ -31,12 +31,31 @@ for l in doc["layers"]:
     f = {k: v for k, v in l.items() if k not in ("type", "params")}
     layers.append(f"{l['type']}" + (f" {f}" if f else ""))
 
+fe = doc["front_end"]
+whisper = fe.get("kind") == "whisper-encoder"
+if whisper:
+    look_min = fe["lookahead"] * 10 + 12.4
+    look_max = (fe["hop"] + fe["lookahead"]) * 10 + 12.4
+    summary = (f"every 20 ms out, each from Whisper {fe['model']}'s encoder on the last {fe['window'] * 10} ms "
+               f"(re-encoded every {fe['hop'] * 10} ms), having heard {look_min:.1f} to {look_max:.1f} ms past "
+               f"the frame's centre")
+    input_line = (f"- Input: Whisper {fe['model']}'s encoder frames ({fe['dim']} values per 20 ms): its causal "
+                  f"log-mel (80 Slaney bands, log10, Whisper's scaling), its convolutions and its first "
+                  f"{fe['layers']} blocks, on a sliding window of {fe['window']} mel frames every {fe['hop']}, "
+                  f"frames settled {fe['lookahead']} mel frames before the window's end "
+                  "(crates/whisper/src/encoder.rs; docs/ACOUSTIC.md); normalised by the mean and std in the "
+                  "model file. The encoder's weights are OpenAI's (MIT), from the installed Whisper model "
+                  "(tools/setup), not in this file.")
+else:
+    summary = (f"every 10 ms out, with a fixed lookahead of {doc['right_context']} frames "
+               f"({doc['right_context'] * 10 + 12.5} ms past the frame's centre)")
+    input_line = ("- Input: 40 log-mel energies (25 ms Hann window, 10 ms hop, 512-point FFT, HTK mel 20-7600 Hz, "
+                  "natural log floored at 1e-10), normalised by the mean and std in the model file.")
 lines = [
     f"# Model card: {doc['name']}",
     "",
     f"A streaming frame classifier: 16 kHz audio in, a posterior over xsheet's 41 phones (the "
-    f"`xsheet_core::Phone` set, `pau` = silence) every 10 ms out, with a fixed lookahead of "
-    f"{doc['right_context']} frames ({doc['right_context'] * 10 + 12.5} ms past the frame's centre). "
+    f"`xsheet_core::Phone` set, `pau` = silence) {summary}. "
     f"Format `xsheet-acoustic-1` (docs/ACOUSTIC.md, crates/acoustic), trained by tools/train.",
     "",
     "## Network",
@@ -44,8 +63,7 @@ lines = [
     f"- Design `{tr['design']}`, {doc['n_params']:,} parameters ({doc['n_params'] * 4 / 1e6:.1f} MB of f32), "
     f"right context R = {doc['right_context']}.",
     "- Layers: " + "; ".join(layers) + ".",
-    "- Input: 40 log-mel energies (25 ms Hann window, 10 ms hop, 512-point FFT, HTK mel 20-7600 Hz, "
-    "natural log floored at 1e-10), normalised by the mean and std in the model file.",
+    input_line,
     "",
     "## Training data",
     "",
@@ -103,10 +121,15 @@ lines += [
     "",
     "- For xsheet's live lip-sync (`StreamingSource`) and as a fast offline recogniser: frame posteriors that a "
     "decoder turns into phone cuts. Mouth shapes, not transcription.",
-    "- Trained mostly on synthetic speech (three Festival voices and eSpeak NG), with only "
-    f"{natural_s / 60:.0f} minutes of "
-    "natural speech; it has heard few real speakers, accents, children, or spontaneous speech. Expect "
-    "lower accuracy on real voices than on synthetic ones, and on noisy or far-field audio.",
+    ("- The head was trained mostly on synthetic speech (three Festival voices and eSpeak NG), with only "
+     f"{natural_s / 60:.0f} minutes of natural speech, over an encoder pretrained by OpenAI on 680,000 hours "
+     "of natural speech: it carries across to real voices far better than a network trained here from "
+     "scratch, but its phone classes have still been taught by few speakers."
+     if whisper else
+     "- Trained mostly on synthetic speech (three Festival voices and eSpeak NG), with only "
+     f"{natural_s / 60:.0f} minutes of "
+     "natural speech; it has heard few real speakers, accents, children, or spontaneous speech. Expect "
+     "lower accuracy on real voices than on synthetic ones, and on noisy or far-field audio."),
     "- US/UK English read speech only.",
     "- Frame-level arg-max is noisy; use it through a smoothing decoder.",
     "",

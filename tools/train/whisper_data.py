@@ -4,7 +4,7 @@ encoder.rs, through the `whisper_features` example), so training sees exactly wh
 computes; labels per 20 ms encoder frame.
 
   whisper_data.py --data DIR --out FILE.npz --stream W,H,L,LAYERS
-                  [--copies 1] [--natural-copies 6] [--every 1] [--jobs 2] [--seed 7]
+                  [--copies 1] [--copies-every 1] [--natural-copies 6] [--every 1] [--jobs 2] [--seed 7]
 
 Encoder frame k is centred on 0.02 k s; its label is the phone whose cut holds that time (cut
 times scaled by the copy's tempo). The feature binary is XSHEET_WHISPER_FEATURES, else
@@ -87,6 +87,8 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--stream", required=True, help="window,hop,lookahead,layers (mel frames)")
     ap.add_argument("--copies", type=int, default=1)
+    ap.add_argument("--copies-every", type=int, default=1,
+                    help="synthetic clips get --copies augmented copies only if their index is a multiple of this")
     ap.add_argument("--natural-copies", type=int, default=6)
     ap.add_argument("--every", type=int, default=1)
     ap.add_argument("--limit", type=int)
@@ -108,7 +110,8 @@ def main():
         if sr != 16000:
             raise RuntimeError(f"{m['id']}: {sr} Hz")
         cuts = json.loads((data / "cuts" / f"{m['id']}.json").read_text())["phones"]
-        copies = a.natural_copies if m["source"] in NATURAL else a.copies
+        copies = (a.natural_copies if m["source"] in NATURAL
+                  else a.copies if i % a.copies_every == 0 else 0)
         for c in range(copies + 1):
             name = f"{m['id']}~{c}"
             try:
