@@ -5,9 +5,14 @@ computes; labels per 20 ms encoder frame.
 
   whisper_data.py --data DIR --out FILE.npz --stream W,H,L,LAYERS
                   [--copies 1] [--copies-every 1] [--natural-copies 6] [--every 1] [--jobs 2] [--seed 7]
+                  [--cuts cuts] [--work DIR]
 
 Encoder frame k is centred on 0.02 k s; its label is the phone whose cut holds that time (cut
-times scaled by the copy's tempo). The feature binary is XSHEET_WHISPER_FEATURES, else
+times scaled by the copy's tempo). The cuts are DIR/cuts/ID.json, or with --cuts NAME
+DIR/NAME/ID.json where that exists (for example cuts-sync: the synthetic clips relabelled by the
+offline aligner, as `xsheet sync` labels speech), else DIR/cuts/ID.json. --work is the folder of
+the augmented copies and their encoder frames (default: --out without its suffix), so one set of
+frames can be labelled twice. The feature binary is XSHEET_WHISPER_FEATURES, else
 target/release/examples/whisper_features (built if missing)."""
 
 import argparse
@@ -94,22 +99,30 @@ def main():
     ap.add_argument("--limit", type=int)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--cuts", default="cuts", help="the cut folder under --data to label from")
+    ap.add_argument("--work", help="the copies' folder (default: --out without its suffix)")
     a = ap.parse_args()
     stream = tuple(int(v) for v in a.stream.split(","))
     data = Path(a.data)
     metas = [json.loads(l) for l in (data / "manifest.jsonl").read_text().splitlines() if l.strip()]
     metas = metas[:: a.every][: a.limit]
-    work = Path(a.out).with_suffix("")
+    work = Path(a.work) if a.work else Path(a.out).with_suffix("")
     wav_dir, feat_dir = work / "wav", work / "f32"
     wav_dir.mkdir(parents=True, exist_ok=True)
     feat_dir.mkdir(parents=True, exist_ok=True)
     items = []  # (name, source, cuts, scale)
+    fallback = []  # clips with no cut file in --cuts: labelled from cuts/
     for i, m in enumerate(metas):
         rng = np.random.default_rng(a.seed * 100003 + i)
         x, sr = sf.read(str(data / "wav" / f"{m['id']}.wav"), dtype="float32")
         if sr != 16000:
             raise RuntimeError(f"{m['id']}: {sr} Hz")
-        cuts = json.loads((data / "cuts" / f"{m['id']}.json").read_text())["phones"]
+        cut_file = data / a.cuts / f"{m['id']}.json"
+        if not cut_file.exists():
+            cut_file = data / "cuts" / f"{m['id']}.json"
+            if a.cuts != "cuts":
+                fallback.append(m["id"])
+        cuts = json.loads(cut_file.read_text())["phones"]
         copies = (a.natural_copies if m["source"] in NATURAL
                   else a.copies if i % a.copies_every == 0 else 0)
         for c in range(copies + 1):
@@ -121,6 +134,9 @@ def main():
                 continue
             sf.write(str(wav_dir / f"{name}.wav"), y, 16000, subtype="FLOAT")
             items.append((name, m["source"], cuts, scale))
+    if fallback:
+        print(f"whisper_data: {len(fallback)} clips have no cuts in {a.cuts}/ and are labelled "
+              f"from cuts/ instead (first: {', '.join(fallback[:5])})", file=sys.stderr)
     todo = [wav_dir / f"{n}.wav" for n, *_ in items if not (feat_dir / f"{n}.f32").exists()]
     print(f"whisper_data: {len(items)} copies of {len(metas)} clips; encoding {len(todo)}",
           file=sys.stderr, flush=True)

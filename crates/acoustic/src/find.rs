@@ -11,6 +11,24 @@ use crate::source::AcousticSource;
 /// The model `acoustic` means when no name is given.
 pub const DEFAULT_MODEL: &str = "whisper-probe";
 
+/// The model for live delays up to [`SHORT_DELAY`]: frames settled sooner (a 40 ms hop), right
+/// more often there than [`DEFAULT_MODEL`]'s (timit-dev at D = 100 ms: keyframes 68.8% against
+/// 60.0%), less often at D = 150 ms (70.8% against 74.0%).
+pub const SHORT_DELAY_MODEL: &str = "whisper-probe-40";
+
+/// The longest live delay, in seconds, for which [`model_for_delay`] picks [`SHORT_DELAY_MODEL`].
+pub const SHORT_DELAY: f64 = 0.1;
+
+/// The model a live session at delay `delay` (seconds) should run, by the timit-dev figures
+/// above: [`SHORT_DELAY_MODEL`] up to [`SHORT_DELAY`], [`DEFAULT_MODEL`] beyond.
+pub fn model_for_delay(delay: f64) -> &'static str {
+    if delay <= SHORT_DELAY + 1e-9 {
+        SHORT_DELAY_MODEL
+    } else {
+        DEFAULT_MODEL
+    }
+}
+
 /// The folders searched for `NAME.json`, in order: `$XSHEET_ACOUSTIC` (a folder), the working
 /// directory's `models/acoustic`, the one beside the executable (and its parents up to three
 /// levels, for `target/release/xsheet` in a checkout), the installed models folder's

@@ -100,7 +100,7 @@ impl Timing {
 /// Whisper's encoder as a model file asks for it, from the installed Whisper model.
 fn whisper_encoder(w: &WhisperFront) -> Result<StreamingEncoder, Error> {
     let (path, _) = xsheet_whisper::models::resolve(&w.model)?;
-    let encoder = Encoder::load(&path, w.window)?;
+    let encoder = Encoder::load_blocks(&path, w.window, w.layers)?;
     if encoder.n_state() != w.dim {
         return Err(Error::Config(format!(
             "{}: its encoder frames have {} values, the acoustic model takes {}",
@@ -151,7 +151,77 @@ impl Commit<'_> {
     }
 }
 
+/// What follows the front end, borrowed from an [`AcousticSource`] for one feed or finish: the
+/// network, the decoder (fed each network frame's logits `repeat` times) and the commits.
+struct Stages<'a> {
+    net: &'a mut Network,
+    decoder: &'a mut Decoder,
+    repeat: usize,
+    commit: Commit<'a>,
+}
+
+impl Stages<'_> {
+    /// One network input frame.
+    fn features(&mut self, features: &[f32]) {
+        let Stages {
+            net,
+            decoder,
+            repeat,
+            commit,
+        } = self;
+        net.push(features, |logits| decode(decoder, commit, *repeat, logits));
+    }
+
+    /// The end of the stream at `now` s: the network's and the decoder's last frames, and the
+    /// open phone closed there (pau for a stream with no frames).
+    fn finish(self, now: f64) {
+        let Stages {
+            net,
+            decoder,
+            repeat,
+            mut commit,
+        } = self;
+        net.finish(|logits| decode(decoder, &mut commit, repeat, logits));
+        decoder.finish(|t, p| commit.frame(t, p));
+        match commit.open.take() {
+            Some((p, start)) if now > start => commit.out.push(PhoneCut::new(p, start, now)),
+            Some(_) => {}
+            None if now > 0.0 => commit.out.push(PhoneCut::new(Phone::Pau, 0.0, now)),
+            None => {}
+        }
+    }
+}
+
+/// One network frame's logits, as `repeat` decoder frames.
+fn decode(decoder: &mut Decoder, commit: &mut Commit<'_>, repeat: usize, logits: &[f32]) {
+    for _ in 0..repeat {
+        decoder.push(logits, |t, p| commit.frame(t, p));
+    }
+}
+
 impl AcousticSource {
+    /// The front end, and the stages after it committing into `out`.
+    fn stages<'a>(&'a mut self, out: &'a mut Vec<PhoneCut>) -> (&'a mut Front, Stages<'a>) {
+        let AcousticSource {
+            front,
+            net,
+            decoder,
+            open,
+            ..
+        } = self;
+        let stages = Stages {
+            net,
+            decoder,
+            repeat: front.repeat(),
+            commit: Commit {
+                timing: front.timing(),
+                open,
+                out,
+            },
+        };
+        (front, stages)
+    }
+
     /// A source running `net` with the decoder `config`, on the front end the model names
     /// (a Whisper encoder is loaded from the installed Whisper model).
     pub fn new(net: Network, config: DecoderConfig) -> Result<AcousticSource, Error> {
@@ -244,27 +314,10 @@ impl StreamingSource for AcousticSource {
         committed: &mut Vec<PhoneCut>,
         tentative: &mut Vec<PhoneCut>,
     ) -> Result<(), Error> {
-        let AcousticSource {
-            front,
-            net,
-            decoder,
-            open,
-            ..
-        } = self;
-        let repeat = front.repeat();
-        let mut commit = Commit {
-            timing: front.timing(),
-            open,
-            out: committed,
-        };
-        let mut logits = |logits: &[f32]| {
-            for _ in 0..repeat {
-                decoder.push(logits, |t, p| commit.frame(t, p));
-            }
-        };
+        let (front, mut stages) = self.stages(committed);
         match front {
-            Front::Mel(f) => f.push(samples, |features| net.push(features, &mut logits)),
-            Front::Whisper(e) => e.push(samples, |_, features| net.push(features, &mut logits))?,
+            Front::Mel(f) => f.push(samples, |features| stages.features(features)),
+            Front::Whisper(e) => e.push(samples, |_, features| stages.features(features))?,
         }
         self.fed += samples.len() as u64;
         self.tentative(tentative);
@@ -273,35 +326,11 @@ impl StreamingSource for AcousticSource {
 
     fn finish(&mut self, committed: &mut Vec<PhoneCut>) -> Result<(), Error> {
         let now = StreamingSource::time(self);
-        let AcousticSource {
-            front,
-            net,
-            decoder,
-            open,
-            ..
-        } = self;
-        let repeat = front.repeat();
-        let mut commit = Commit {
-            timing: front.timing(),
-            open,
-            out: committed,
-        };
-        let mut logits = |logits: &[f32]| {
-            for _ in 0..repeat {
-                decoder.push(logits, |t, p| commit.frame(t, p));
-            }
-        };
+        let (front, mut stages) = self.stages(committed);
         if let Front::Whisper(e) = front {
-            e.finish(|_, features| net.push(features, &mut logits))?;
+            e.finish(|_, features| stages.features(features))?;
         }
-        net.finish(&mut logits);
-        decoder.finish(|t, p| commit.frame(t, p));
-        match commit.open.take() {
-            Some((p, start)) if now > start => commit.out.push(PhoneCut::new(p, start, now)),
-            Some(_) => {}
-            None if now > 0.0 => commit.out.push(PhoneCut::new(Phone::Pau, 0.0, now)),
-            None => {}
-        }
+        stages.finish(now);
         Ok(())
     }
 }

@@ -53,8 +53,9 @@ fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {
     (r, ALLOCS.with(Cell::get))
 }
 
-/// The shipped model over Whisper's encoder (its matrix products, attention, log-mel).
-const WHISPER_PROBE: &str = "whisper-probe";
+/// The shipped models over Whisper's encoder (its matrix products, attention, log-mel): a 1.0 s
+/// window every 80 ms, and a 640 ms one every 40 ms.
+const WHISPER_PROBES: [&str; 2] = ["whisper-probe", "whisper-probe-40"];
 
 #[test]
 fn the_counter_counts() {
@@ -67,8 +68,12 @@ fn the_counter_counts() {
 fn feeding_never_allocates_in_the_steady_state() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let audio = xsheet_capture::read_all_16k(root.join("../../fixtures/movie.wav")).expect("wav");
-    for model in ["random-gru", "random-tdnn", WHISPER_PROBE] {
-        let net = if model == WHISPER_PROBE {
+    for model in ["random-gru", "random-tdnn"]
+        .into_iter()
+        .chain(WHISPER_PROBES)
+    {
+        let whisper = WHISPER_PROBES.contains(&model);
+        let net = if whisper {
             xsheet_acoustic::find_model(model).unwrap_or_else(|e| panic!("{e}"))
         } else {
             Network::load(&root.join(format!("tests/data/{model}.json")))
@@ -77,7 +82,7 @@ fn feeding_never_allocates_in_the_steady_state() {
         let mut src = match AcousticSource::new(net, DecoderConfig::default()) {
             Ok(s) => s,
             // Only the Whisper encoder's model can be missing (tools/setup installs it).
-            Err(e) if model == WHISPER_PROBE => {
+            Err(e) if whisper => {
                 eprintln!("SKIPPED: {model}: {e}");
                 continue;
             }

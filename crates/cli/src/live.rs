@@ -75,10 +75,11 @@ pub struct LiveArgs {
     /// kept in memory until then.
     #[arg(long, value_name = "FILE.json")]
     pub cuts: Option<PathBuf>,
-    /// The streaming recogniser: pocketsphinx-allphone (the default), acoustic (the default
-    /// model of models/acoustic/) or acoustic:NAME, with any decoder settings
-    /// (acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
-    #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::ALLPHONE)]
+    /// The streaming recogniser: auto (the acoustic model for the delay: whisper-probe-40 up to
+    /// 100 ms, whisper-probe beyond; pocketsphinx-allphone, with a notice, where it cannot be
+    /// loaded), pocketsphinx-allphone, acoustic (the default model of models/acoustic/) or
+    /// acoustic:NAME, with any decoder settings (acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
+    #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::AUTO)]
     pub recognizer: String,
 }
 
@@ -278,15 +279,26 @@ pub struct BenchLatencyArgs {
     /// Use only the first N files.
     #[arg(long)]
     pub limit: Option<usize>,
-    /// The streaming recogniser: pocketsphinx-allphone (the default), acoustic (the default
-    /// model of models/acoustic/) or acoustic:NAME, with any decoder settings
-    /// (acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
-    #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::ALLPHONE)]
+    /// The streaming recogniser: auto (the acoustic model for the delay: whisper-probe-40 up to
+    /// 100 ms, whisper-probe beyond; pocketsphinx-allphone, with a notice, where it cannot be
+    /// loaded), pocketsphinx-allphone, acoustic (the default model of models/acoustic/) or
+    /// acoustic:NAME, with any decoder settings (acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
+    #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::AUTO)]
     pub recognizer: String,
     /// Also compare every live frame with what `xsheet sync FILE` draws (the default ears, no
-    /// transcript): the same_as_sync column.
+    /// transcript): the same_as_sync column (mouth image and eyes), and key_as_sync (the
+    /// nearest keyframe).
     #[arg(long)]
     pub against_sync: bool,
+}
+
+/// `n` of `of` as a percentage, or `-` where nothing was checked.
+fn share(n: usize, of: usize) -> String {
+    if of > 0 {
+        format!("{:.1}%", 100.0 * n as f64 / of as f64)
+    } else {
+        "-".into()
+    }
 }
 
 /// Streams every file at real-time pace for each delay and prints the latency/accuracy curve.
@@ -303,36 +315,23 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
     } else {
         None
     };
-    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tsame_as_sync\tcpu_per_audio_s\toverruns\tfiles");
+    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tsame_as_sync\tcpu_per_audio_s\toverruns\tfiles\tkey_as_sync");
     for &d in &args.delay_ms {
         let row = bench::latency_row_with(&wavs, d, &args.recognizer, sync.as_deref())?;
         let total = row.frames.max(1) as f64;
         println!(
-            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{}\t{:.3}\t{}\t{}",
+            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{}\t{:.3}\t{}\t{}\t{}",
             row.p50_ms,
             row.p95_ms,
             row.max_ms,
             100.0 * row.same_picture as f64 / total,
             100.0 * row.identical as f64 / total,
-            if row.keyframe_checked > 0 {
-                format!(
-                    "{:.1}%",
-                    100.0 * row.keyframe_ok as f64 / row.keyframe_checked as f64
-                )
-            } else {
-                "-".into()
-            },
-            if row.sync_checked > 0 {
-                format!(
-                    "{:.1}%",
-                    100.0 * row.same_as_sync as f64 / row.sync_checked as f64
-                )
-            } else {
-                "-".into()
-            },
+            share(row.keyframe_ok, row.keyframe_checked),
+            share(row.same_as_sync, row.sync_checked),
             row.cpu_per_audio_s,
             row.overruns,
-            row.files
+            row.files,
+            share(row.key_as_sync, row.sync_checked)
         );
         if std::env::var_os("XSHEET_DEBUG").is_some() {
             let why = row.differ;

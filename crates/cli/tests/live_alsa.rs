@@ -8,8 +8,9 @@
 //! short read of the FIFO leaves with silence, so reads and writes must line up.
 //!
 //! Chunking: the device path (16 kHz, period 160) and the `--input` path (16 kHz WAV, 10 ms
-//! blocks) both give the recognizer 160-sample chunks, so PocketSphinx sees the same calls and
-//! commits the same phones; that is asserted, not assumed.
+//! blocks) both give the recognizer (the default, `auto`: the acoustic model for the delay)
+//! 160-sample chunks, so it sees the same calls and commits the same phones; that is asserted,
+//! not assumed.
 //!
 //! What "match" means, asserted here:
 //! - the phones committed on the device equal those committed from the file (`--input`), as
@@ -19,9 +20,9 @@
 //!   phones through the batch engine (`xsheet animate --cuts`, as `bench latency` does);
 //! - provisional and fallback frames may differ (they are guesses); their share and how many of
 //!   them still equal the offline frame are printed. At D = 150 ms no frame of this file is
-//!   final (the engine's lookahead and the 120 ms commit lag do not fit), so the run is repeated
-//!   at D = 400 ms, where at least half must be final (measured: 42 of 65), all of them equal to
-//!   offline.
+//!   final (the engine's lookahead and the probe's commit lag, 182.4 ms, do not fit), so the run
+//!   is repeated at D = 400 ms, where at least half must be final (measured: 36 of 65 with the
+//!   probe, 42 with allphone, the default before), all of them equal to offline.
 //!
 //! The environment variable goes to the child process only.
 

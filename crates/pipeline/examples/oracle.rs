@@ -1,13 +1,15 @@
 //! What the delay costs the rule engine alone: hand-labelled cuts streamed through a live
 //! session as if a perfect recognizer knew each phone the instant it is heard.
 //!
-//! `cargo run --release -p xsheet-pipeline --example oracle -- CORPUS [COMMIT_LAG_S]` replays
+//! `cargo run --release -p xsheet-pipeline --example oracle -- CORPUS [COMMIT_LAG_S] [sync]` replays
 //! every `<utt>.phn` of CORPUS with the [`Replay`] streaming source in a
 //! [`Session`](xsheet_pipeline::live::Session) fed pushed samples (the audio is the clock, so
 //! the run is as fast as the engine and the same every time; the session hears 10 ms chunks): a
 //! cut is committed `COMMIT_LAG_S` after its end (default 0), what has been heard of the rest is
 //! the tentative guess. It prints, for each D, the share of frames showing the same image as the
-//! batch engine on all the cuts.
+//! batch engine on all the cuts; with `sync`, also the share showing what `xsheet sync` draws
+//! for the `<utt>.wav` beside each (mouth image and eyes, as `xsheet bench latency
+//! --against-sync` counts them): what a perfect phone recogniser would score there.
 
 use std::error::Error;
 use std::path::PathBuf;
@@ -21,14 +23,26 @@ fn main() -> Result<(), Box<dyn Error>> {
         .nth(1)
         .ok_or("usage: oracle CORPUS [COMMIT_LAG_S]")?;
     let lag: f64 = std::env::args().nth(2).map_or(Ok(0.0), |s| s.parse())?;
+    let against_sync = std::env::args().nth(3).is_some_and(|a| a == "sync");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == "phn"))
         .collect();
     files.sort();
+    let sync = if against_sync {
+        let wavs: Vec<PathBuf> = files.iter().map(|f| f.with_extension("wav")).collect();
+        let (frames, notices) = xsheet_pipeline::live::bench::sync_frames(&wavs)?;
+        for n in notices {
+            eprintln!("oracle: {n}");
+        }
+        Some(frames)
+    } else {
+        None
+    };
     for d in [0.05, 0.1, 0.15, 0.2, 0.3] {
         let (mut same, mut total) = (0usize, 0usize);
-        for file in &files {
+        let (mut same_sync, mut key_sync, mut total_sync) = (0usize, 0usize, 0usize);
+        for (n, file) in files.iter().enumerate() {
             let cuts = xsheet::cuts::read_file(file, Some("timit"), &Default::default())?.cuts;
             let all = xsheet::Cuts {
                 phones: cuts.phones.clone(),
@@ -61,6 +75,13 @@ fn main() -> Result<(), Box<dyn Error>> {
                 total += 1;
                 same += usize::from(a.image() == b.image());
             }
+            if let Some(s) = sync.as_ref().and_then(|s| s.get(n)) {
+                for (a, b) in frames.iter().zip(s) {
+                    total_sync += 1;
+                    same_sync += usize::from(a.image() == b.image() && a.eyes == b.eyes);
+                    key_sync += usize::from(a.nearest_key() == b.nearest_key());
+                }
+            }
         }
         println!(
             "D = {:.0} ms, commit {:.0} ms after a phone's end: {:.1}% of {total} frames show the offline image",
@@ -68,6 +89,13 @@ fn main() -> Result<(), Box<dyn Error>> {
             lag * 1000.0,
             100.0 * same as f64 / total.max(1) as f64
         );
+        if sync.is_some() {
+            println!(
+                "  and {:.1}% of {total_sync} show the image and eyes of `xsheet sync`, {:.1}% its nearest keyframe",
+                100.0 * same_sync as f64 / total_sync.max(1) as f64,
+                100.0 * key_sync as f64 / total_sync.max(1) as f64
+            );
+        }
     }
     Ok(())
 }

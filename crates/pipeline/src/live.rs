@@ -97,7 +97,10 @@ pub enum LiveSource {
 
 /// The streaming recogniser of a session.
 pub enum LiveRecognizer {
-    /// By name: `pocketsphinx-allphone` (or `allphone`), PocketSphinx's allphone search;
+    /// By name: [`AUTO`] (the default), the acoustic model for the session's delay
+    /// ([`xsheet_acoustic::model_for_delay`]: `whisper-probe-40` up to 100 ms, `whisper-probe`
+    /// beyond), or allphone, said in a notice, where it cannot be loaded (the Whisper model not
+    /// installed); `pocketsphinx-allphone` (or `allphone`), PocketSphinx's allphone search;
     /// `acoustic` or `acoustic:NAME` (with decoder settings, `acoustic:NAME,lag=6`), the
     /// acoustic model of `models/acoustic/` ([`xsheet_acoustic::Spec`]).
     Named(String),
@@ -108,7 +111,7 @@ pub enum LiveRecognizer {
 
 impl Default for LiveRecognizer {
     fn default() -> Self {
-        LiveRecognizer::Named(ALLPHONE.into())
+        LiveRecognizer::Named(AUTO.into())
     }
 }
 
@@ -124,26 +127,51 @@ impl std::fmt::Debug for LiveRecognizer {
 /// The name of PocketSphinx's allphone streaming recogniser.
 pub const ALLPHONE: &str = "pocketsphinx-allphone";
 
+/// The name of the default streaming recogniser: the acoustic model for the delay, or allphone
+/// where it cannot be loaded (see [`LiveRecognizer::Named`]).
+pub const AUTO: &str = "auto";
+
 impl LiveRecognizer {
-    /// The recogniser itself (a named one is loaded now).
-    pub fn into_source(self) -> Result<Box<dyn StreamingSource + Send>, Error> {
-        match self {
-            LiveRecognizer::Source(s) => Ok(s),
-            LiveRecognizer::Named(name) => match name.as_str() {
-                ALLPHONE | "allphone" => {
-                    let model = xsheet_recognize::PocketSphinx::model()?;
-                    Ok(Box::new(StreamingPhones::new(&model)?))
+    /// The recogniser itself (a named one is loaded now), for a session at delay `delay`
+    /// (seconds); a fallback (only [`AUTO`] falls back) is told to `notice`.
+    pub fn into_source(
+        self,
+        delay: f64,
+        notice: &mut dyn FnMut(&str),
+    ) -> Result<Box<dyn StreamingSource + Send>, Error> {
+        let name = match self {
+            LiveRecognizer::Source(s) => return Ok(s),
+            LiveRecognizer::Named(name) => name,
+        };
+        match name.as_str() {
+            AUTO => {
+                let model = xsheet_acoustic::model_for_delay(delay);
+                match xsheet_acoustic::source_by_name(&format!("acoustic:{model}")) {
+                    Ok(s) => Ok(Box::new(s)),
+                    Err(e) => {
+                        notice(&format!(
+                            "the acoustic model {model} could not be loaded ({e}); falling back \
+                             to {ALLPHONE}, right less often (give --recognizer to choose)"
+                        ));
+                        allphone()
+                    }
                 }
-                name if xsheet_acoustic::is_acoustic(name) => {
-                    Ok(Box::new(xsheet_acoustic::source_by_name(name)?))
-                }
-                other => Err(Error::Config(format!(
-                    "no streaming recogniser named '{other}' (there are '{ALLPHONE}', 'acoustic' \
-                     and 'acoustic:NAME'; any other is given as a StreamingSource)"
-                ))),
-            },
+            }
+            ALLPHONE | "allphone" => allphone(),
+            name if xsheet_acoustic::is_acoustic(name) => {
+                Ok(Box::new(xsheet_acoustic::source_by_name(name)?))
+            }
+            other => Err(Error::Config(format!(
+                "no streaming recogniser named '{other}' (there are '{AUTO}', '{ALLPHONE}', \
+                 'acoustic' and 'acoustic:NAME'; any other is given as a StreamingSource)"
+            ))),
         }
     }
+}
+
+fn allphone() -> Result<Box<dyn StreamingSource + Send>, Error> {
+    let model = xsheet_recognize::PocketSphinx::model()?;
+    Ok(Box::new(StreamingPhones::new(&model)?))
 }
 
 /// A receiver of a session's notices ([`LiveOptions::on_notice`]).
@@ -180,8 +208,9 @@ pub struct LiveOptions {
     /// A stop flag: setting it ends the session as [`Session::stop`] does (for [`run`], from
     /// another thread or a signal handler). `None`: the session makes its own.
     pub stop: Option<Arc<AtomicBool>>,
-    /// Where the session's notices go (a device lost and reopened); `None`: standard error,
-    /// as `xsheet live: <notice>`. Called on the session's thread.
+    /// Where the session's notices go (a device lost and reopened, the default recogniser's
+    /// fallback); `None`: standard error, as `xsheet live: <notice>`. Called on the session's
+    /// thread, or, for the recogniser's fallback, in [`Session::start`].
     pub on_notice: Option<NoticeFn>,
 }
 
@@ -369,7 +398,8 @@ impl Session {
         }
         let fps = config.fps;
         let stream = DelayedStream::new(config, delay, fallback)?;
-        let recognizer = recognizer.into_source()?;
+        let mut on_notice = on_notice;
+        let recognizer = recognizer.into_source(delay, &mut |m: &str| tell(&mut on_notice, m))?;
         let recognizer_name = recognizer.name().to_owned();
         let lookahead = recognizer.lookahead();
         let stop = stop.unwrap_or_default();
@@ -539,8 +569,9 @@ impl Session {
         }
     }
 
-    /// Asks the session to stop without waiting: capture stops, the phones heard so far are
-    /// committed, and the frames for the audio heard go out at once; the iterator then ends.
+    /// Asks the session to stop without waiting: capture stops, the audio already captured (the
+    /// queue) is heard, the phones heard are committed, and the frames for the audio heard go out
+    /// at once; the iterator then ends.
     pub fn request_stop(&self) {
         self.stop.store(true, Ordering::Release);
     }
@@ -757,12 +788,20 @@ struct Runner {
     ended: bool,
 }
 
+/// At most this many queued chunks (10 ms each) are still heard once a session is stopping.
+const MAX_DRAIN_CHUNKS: usize = 6_000;
+
+/// Gives `message` to the session's notice receiver, or to standard error without one.
+fn tell(notice: &mut Option<NoticeFn>, message: &str) {
+    match notice {
+        Some(f) => f(message),
+        None => eprintln!("xsheet live: {message}"),
+    }
+}
+
 impl Runner {
     fn say(&mut self, message: &str) {
-        match &mut self.notice {
-            Some(f) => f(message),
-            None => eprintln!("xsheet live: {message}"),
-        }
+        tell(&mut self.notice, message);
     }
 
     /// The capture clock now: the audio heard, held back by the wall clock only when the
@@ -839,12 +878,24 @@ impl Runner {
         let (mut committed, mut tentative) = (Vec::new(), Vec::new());
         let mut due = Vec::new();
         self.last_at = Instant::now();
+        // Once stopping, what is already captured (queued) is still heard, so that no sample a
+        // push accepted is lost; capture then stops. The queue is bounded, and so is this.
+        let mut drained = 0usize;
         loop {
-            if self.stopping() {
-                break;
+            let stopping = self.stopping();
+            if stopping {
+                drained += 1;
+                if drained > MAX_DRAIN_CHUNKS {
+                    break;
+                }
             }
+            let wait = if stopping {
+                Duration::ZERO
+            } else {
+                Duration::from_millis(5)
+            };
             let mut reached_limit = false;
-            match self.input.recv_timeout(Duration::from_millis(5))? {
+            match self.input.recv_timeout(wait)? {
                 Recv::Chunk(mut chunk) => {
                     if let Some(limit) = self.params.limit {
                         let room = limit.saturating_sub(chunk.start_sample) as usize;
@@ -855,6 +906,7 @@ impl Runner {
                     }
                     self.hear(&chunk, &mut committed, &mut tentative)?;
                 }
+                Recv::Timeout if stopping => break,
                 Recv::Timeout => {}
                 Recv::Ended => break,
                 Recv::Lost(why) => {

@@ -205,14 +205,16 @@ impl PyLive {
 /// `audio`, a WAV file, is played at real-time pace through the same capture path as a
 /// device (`xsheet live --input FILE`); without it, `device` names an input device (`""` for
 /// the default one), or `pushed=True` takes samples from `push()`. `delay_ms` is D; `fallback`
-/// is `hold` or `rest`; `fps`, `rounding` and `rules` are the engine's settings.
+/// is `hold` or `rest`; `fps`, `rounding` and `rules` are the engine's settings; `recognizer`
+/// is `auto` (the acoustic model for the delay, allphone with a notice where it cannot load),
+/// `pocketsphinx-allphone`, `acoustic` or `acoustic:NAME`.
 ///
 ///     for frame in xsheet.live("take.wav", delay_ms=150):
 ///         print(frame.index, frame.frame.from_key, frame.latency_ms)
 #[pyfunction]
 #[pyo3(signature = (audio=None, *, delay_ms=150.0, device=None, pushed=false, push_rate=16000,
     fps=30.0, rounding="cumulative", rules="all", fallback="hold",
-    recognizer="pocketsphinx-allphone", limit_seconds=None))]
+    recognizer="auto", limit_seconds=None))]
 #[allow(clippy::too_many_arguments)]
 fn live(
     py: Python<'_>,

@@ -99,7 +99,9 @@ impl WordRecognizer {
     }
 }
 
-/// Context-independent phone decoding (`-allphone`), with the phone language model.
+/// Phone decoding (`-allphone`) with the phone language model, in context-dependent units
+/// (triphones, PocketSphinx's default): slower than real time on timit-dev (real-time factor
+/// about 2.5), more accurate than the context-independent units the streaming recogniser uses.
 pub struct PhoneRecognizer {
     decoder: Decoder,
 }

@@ -6,7 +6,8 @@
 //! phones) serves the frames whose deadline comes first. Two implementations:
 //!
 //! - [`StreamingPhones`](crate::stream::StreamingPhones): PocketSphinx's allphone search
-//!   (`pocketsphinx-allphone`), the recogniser `xsheet live` runs;
+//!   (`pocketsphinx-allphone`), the recogniser `xsheet live` falls back to where its acoustic
+//!   model cannot be loaded;
 //! - [`Replay`]: known cuts (hand labels, or cuts found offline) replayed against the audio
 //!   clock, each committed a fixed lag after its end: a perfect recogniser, to measure what the
 //!   delay costs the engine alone, and to test a live pipeline against known truth.

@@ -33,7 +33,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (path, _) = models::resolve(
         &std::env::var("XSHEET_WHISPER_MODEL").unwrap_or_else(|_| "tiny.en".into()),
     )?;
-    let encoder = Encoder::load(&path, config.window)?;
+    let encoder = Encoder::load_blocks(&path, config.window, config.layers)?;
     let mut stream = StreamingEncoder::new(encoder, config)?;
     let out_dir = Path::new(&args[4]);
     std::fs::create_dir_all(out_dir)?;

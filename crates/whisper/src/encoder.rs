@@ -46,6 +46,26 @@ fn erf(x: f32) -> f32 {
     (1.0 - poly * (-a * a).exp()).copysign(x)
 }
 
+/// `Σ a[i] b[i]` in 16 lanes (summed in a fixed order at the end), so that it vectorises: a
+/// single running sum cannot be, its additions being in order.
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    const LANES: usize = 16;
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail: f32 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let mut acc = [0f32; LANES];
+    for (x, y) in ca.zip(cb) {
+        for l in 0..LANES {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
 /// GELU as Whisper's (the erf form, not the tanh approximation).
 fn gelu(x: f32) -> f32 {
     0.5 * x * (1.0 + erf(x * std::f32::consts::FRAC_1_SQRT_2))
@@ -228,7 +248,10 @@ pub struct Encoder {
     conv2_bias: Vec<f32>,
     /// [n_audio_ctx][n_state].
     positions: Vec<f32>,
+    /// The first blocks of the model (all of them, unless fewer were asked for at load).
     blocks: Vec<Block>,
+    /// The model's number of blocks: `ln_post` follows only the last of them.
+    model_layers: usize,
     ln_post: Norm,
     filters: Vec<f32>,
     // Scratch, for the largest window.
@@ -250,6 +273,7 @@ impl std::fmt::Debug for Encoder {
             .field("n_state", &self.n_state)
             .field("n_head", &self.n_head)
             .field("layers", &self.blocks.len())
+            .field("model_layers", &self.model_layers)
             .field("max_frames", &self.max_frames)
             .finish_non_exhaustive()
     }
@@ -270,12 +294,27 @@ impl Encoder {
     /// The encoder of a ggml Whisper file, for windows of up to `max_frames` mel frames (an even
     /// number, at most twice the model's audio context).
     pub fn load(path: &Path, max_frames: usize) -> Result<Encoder, Error> {
-        Self::from_model(&GgmlModel::read(path)?, max_frames)
+        Self::load_blocks(path, max_frames, usize::MAX)
+    }
+
+    /// [`Encoder::load`] keeping only the first `layers` blocks (all, if more): a streaming
+    /// probe that reads an earlier block need not hold, nor dequantise, the rest.
+    pub fn load_blocks(path: &Path, max_frames: usize, layers: usize) -> Result<Encoder, Error> {
+        Self::from_model_blocks(&GgmlModel::read(path)?, max_frames, layers)
             .map_err(|e| Error::Invalid(format!("{}: {e}", path.display())))
     }
 
     /// The encoder of a parsed model file.
     pub fn from_model(model: &GgmlModel, max_frames: usize) -> Result<Encoder, Error> {
+        Self::from_model_blocks(model, max_frames, usize::MAX)
+    }
+
+    /// [`Encoder::from_model`] keeping only the first `layers` blocks (all, if more).
+    pub fn from_model_blocks(
+        model: &GgmlModel,
+        max_frames: usize,
+        layers: usize,
+    ) -> Result<Encoder, Error> {
         let hp = model.hparams;
         let (n, heads, mels) = (hp.n_audio_state, hp.n_audio_head, hp.n_mels);
         if n == 0 || heads == 0 || !n.is_multiple_of(heads) {
@@ -334,8 +373,9 @@ impl Encoder {
             }
             Ok(Packed::new(&m, 3 * inputs, n))
         };
-        let mut blocks = Vec::with_capacity(hp.n_audio_layer);
-        for l in 0..hp.n_audio_layer {
+        let kept = layers.min(hp.n_audio_layer);
+        let mut blocks = Vec::with_capacity(kept);
+        for l in 0..kept {
             let p = format!("{}.{l}", "encoder.blocks");
             let q = matrix(&format!("{p}.attn.query.weight"), n, n)?;
             let k = matrix(&format!("{p}.attn.key.weight"), n, n)?;
@@ -380,6 +420,7 @@ impl Encoder {
             conv2_bias: get("encoder.conv2.bias", &[n])?,
             positions: get("encoder.positional_embedding", &[hp.n_audio_ctx, n])?,
             blocks,
+            model_layers: hp.n_audio_layer,
             ln_post: norm("encoder.ln_post")?,
             filters: model.filters.clone(),
             col1: vec![0.0; max_frames * 3 * mels],
@@ -405,7 +446,7 @@ impl Encoder {
         self.n_mels
     }
 
-    /// Encoder layers.
+    /// Encoder blocks held: the model's, or as many of them as were asked for at load.
     pub fn n_layers(&self) -> usize {
         self.blocks.len()
     }
@@ -487,7 +528,7 @@ impl Encoder {
                     let mut top = f32::NEG_INFINITY;
                     for (j, s) in scores.iter_mut().enumerate() {
                         let k = &qkv[j * 3 * n + ko..j * 3 * n + ko + d];
-                        *s = q.iter().zip(k).map(|(a, b)| a * b).sum::<f32>() * scale;
+                        *s = dot(q, k) * scale;
                         top = top.max(*s);
                     }
                     let mut sum = 0.0;
@@ -514,7 +555,7 @@ impl Encoder {
             gemm::affine(hidden, &block.mlp2, &block.mlp2_bias, out);
             x.iter_mut().zip(out.iter()).for_each(|(x, o)| *x += o);
         }
-        if used == self.blocks.len() {
+        if used == self.model_layers {
             self.ln_post.apply(x, out);
         } else {
             out.copy_from_slice(x);
@@ -547,15 +588,17 @@ impl StreamConfig {
             || self.window < self.hop + self.lookahead
             || self.window > encoder.max_frames()
             || self.layers == 0
+            || self.layers > encoder.n_layers()
         {
             return Err(Error::Invalid(format!(
                 "window {}, hop {}, lookahead {} mel frames, {} layers: the three must be even, \
-                 hop > 0, lookahead >= 2, hop + lookahead <= window <= {}, layers >= 1",
+                 hop > 0, lookahead >= 2, hop + lookahead <= window <= {}, layers 1 to {}",
                 self.window,
                 self.hop,
                 self.lookahead,
                 self.layers,
-                encoder.max_frames()
+                encoder.max_frames(),
+                encoder.n_layers()
             )));
         }
         Ok(())

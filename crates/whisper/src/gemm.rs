@@ -3,11 +3,13 @@
 //! repacked the weights each time: 42% of the encoder's time).
 //!
 //! The weights are packed once, when the model is loaded ([`Packed`]); the product is done in
-//! blocks of 4 rows by 16 columns held in registers. On x86-64 CPUs with AVX2 and FMA (checked at run
-//! time) the same code is compiled for them, with fused multiply-adds; elsewhere it is plain
-//! multiply-add.
+//! blocks of rows by 16 columns held in registers. On x86-64 CPUs with AVX-512 (checked at run
+//! time) the same code is compiled for it, blocks of 8 rows (one 16-lane register per row, 8
+//! fused multiply-adds in flight); with AVX2 and FMA, for them, blocks of 4 rows (two 8-lane
+//! registers per row); elsewhere it is plain multiply-add, blocks of 4. Every output is the bias
+//! plus its products added in the same order, fused on both x86 paths, so the two give the same
+//! bits.
 
-const ROWS: usize = 4;
 const COLS: usize = 16;
 
 /// A `depth × n` matrix (row-major), packed once into panels of 16 columns, each panel `depth`
@@ -43,28 +45,76 @@ impl Packed {
 /// `out[i][j] = bias[j] + Σ_k x[i][k] w[k][j]`: `x` is `rows × depth` and `out` `rows × n`,
 /// both row-major, for as many whole rows as both hold. A `bias` shorter than `n` does nothing.
 pub fn affine(x: &[f32], w: &Packed, bias: &[f32], out: &mut [f32]) {
+    affine_on(Kernel::best(), x, w, bias, out);
+}
+
+/// The compiled forms of the product.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kernel {
+    Plain,
+    Avx2Fma,
+    Avx512,
+}
+
+impl Kernel {
+    fn supported(self) -> bool {
+        match self {
+            Kernel::Plain => true,
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2Fma => {
+                std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The fastest this CPU runs.
+    fn best() -> Kernel {
+        [Kernel::Avx512, Kernel::Avx2Fma]
+            .into_iter()
+            .find(|k| k.supported())
+            .unwrap_or(Kernel::Plain)
+    }
+}
+
+/// [`affine`] with `kernel`, if this CPU runs it (else the plain one).
+fn affine_on(kernel: Kernel, x: &[f32], w: &Packed, bias: &[f32], out: &mut [f32]) {
     if w.depth == 0 || w.n == 0 || bias.len() < w.n {
         return;
     }
     let rows = (x.len() / w.depth).min(out.len() / w.n);
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: `affine_fma` is `affine_body` compiled for AVX2 and FMA, and this CPU has
-        // both (checked on the line above). It does nothing else unsafe: all indexing is
-        // checked.
+    if kernel != Kernel::Plain && kernel.supported() {
+        // SAFETY: `affine_avx512` and `affine_fma` are `affine_body` compiled for AVX-512F
+        // (which has fused multiply-adds) and for AVX2 with FMA; this CPU has the features of
+        // the one called (`supported`, on the line above). They do nothing else unsafe: all
+        // indexing is checked.
         #[allow(unsafe_code)]
         unsafe {
-            affine_fma(x, rows, w, bias, out);
+            match kernel {
+                Kernel::Avx512 => affine_avx512(x, rows, w, bias, out),
+                _ => affine_fma(x, rows, w, bias, out),
+            }
         }
         return;
     }
-    affine_body::<false>(x, rows, w, bias, out);
+    affine_body::<false, 4>(x, rows, w, bias, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn affine_avx512(x: &[f32], rows: usize, w: &Packed, bias: &[f32], out: &mut [f32]) {
+    affine_body::<true, 8>(x, rows, w, bias, out);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn affine_fma(x: &[f32], rows: usize, w: &Packed, bias: &[f32], out: &mut [f32]) {
-    affine_body::<true>(x, rows, w, bias, out);
+    affine_body::<true, 4>(x, rows, w, bias, out);
 }
 
 #[inline(always)]
@@ -77,7 +127,13 @@ fn madd<const FMA: bool>(a: f32, b: f32, c: f32) -> f32 {
 }
 
 #[inline(always)]
-fn affine_body<const FMA: bool>(x: &[f32], rows: usize, w: &Packed, bias: &[f32], out: &mut [f32]) {
+fn affine_body<const FMA: bool, const ROWS: usize>(
+    x: &[f32],
+    rows: usize,
+    w: &Packed,
+    bias: &[f32],
+    out: &mut [f32],
+) {
     let (depth, n) = (w.depth, w.n);
     for (p, panel) in w.panels.chunks_exact(depth * COLS).enumerate() {
         let j0 = p * COLS;
@@ -86,7 +142,7 @@ fn affine_body<const FMA: bool>(x: &[f32], rows: usize, w: &Packed, bias: &[f32]
         b[..cols].copy_from_slice(&bias[j0..j0 + cols]);
         let mut i0 = 0;
         while i0 + ROWS <= rows {
-            let acc = block::<FMA>(&x[i0 * depth..(i0 + ROWS) * depth], depth, panel, &b);
+            let acc = block::<FMA, ROWS>(&x[i0 * depth..(i0 + ROWS) * depth], depth, panel, &b);
             for (ri, a) in acc.iter().enumerate() {
                 let o = (i0 + ri) * n + j0;
                 out[o..o + cols].copy_from_slice(&a[..cols]);
@@ -107,45 +163,111 @@ fn affine_body<const FMA: bool>(x: &[f32], rows: usize, w: &Packed, bias: &[f32]
     }
 }
 
-/// Four rows of `x` (`4 × depth`) times one panel, plus `b`: the four accumulators stay in
+/// `ROWS` rows of `x` (`ROWS × depth`) times one panel, plus `b`: the accumulators stay in
 /// registers.
 #[inline(always)]
-fn block<const FMA: bool>(
+fn block<const FMA: bool, const ROWS: usize>(
     xs: &[f32],
     depth: usize,
     panel: &[f32],
     b: &[f32; COLS],
 ) -> [[f32; COLS]; ROWS] {
-    let (x0, rest) = xs.split_at(depth);
-    let (x1, rest) = rest.split_at(depth);
-    let (x2, x3) = rest.split_at(depth);
-    let (mut a0, mut a1, mut a2, mut a3) = (*b, *b, *b, *b);
-    for ((((wk, v0), v1), v2), v3) in panel.chunks_exact(COLS).zip(x0).zip(x1).zip(x2).zip(x3) {
-        for c in 0..COLS {
-            a0[c] = madd::<FMA>(*v0, wk[c], a0[c]);
-            a1[c] = madd::<FMA>(*v1, wk[c], a1[c]);
-            a2[c] = madd::<FMA>(*v2, wk[c], a2[c]);
-            a3[c] = madd::<FMA>(*v3, wk[c], a3[c]);
+    let mut out = [*b; ROWS];
+    if ROWS == 8 {
+        let (x0, rest) = xs.split_at(depth);
+        let (x1, rest) = rest.split_at(depth);
+        let (x2, rest) = rest.split_at(depth);
+        let (x3, rest) = rest.split_at(depth);
+        let (x4, rest) = rest.split_at(depth);
+        let (x5, rest) = rest.split_at(depth);
+        let (x6, x7) = rest.split_at(depth);
+        let [mut a0, mut a1, mut a2, mut a3, mut a4, mut a5, mut a6, mut a7] = [*b; 8];
+        let lanes = panel.chunks_exact(COLS).zip(x0).zip(x1).zip(x2).zip(x3);
+        let lanes = lanes.zip(x4).zip(x5).zip(x6).zip(x7);
+        for ((((((((wk, v0), v1), v2), v3), v4), v5), v6), v7) in lanes {
+            for c in 0..COLS {
+                a0[c] = madd::<FMA>(*v0, wk[c], a0[c]);
+                a1[c] = madd::<FMA>(*v1, wk[c], a1[c]);
+                a2[c] = madd::<FMA>(*v2, wk[c], a2[c]);
+                a3[c] = madd::<FMA>(*v3, wk[c], a3[c]);
+                a4[c] = madd::<FMA>(*v4, wk[c], a4[c]);
+                a5[c] = madd::<FMA>(*v5, wk[c], a5[c]);
+                a6[c] = madd::<FMA>(*v6, wk[c], a6[c]);
+                a7[c] = madd::<FMA>(*v7, wk[c], a7[c]);
+            }
+        }
+        for (o, a) in out.iter_mut().zip([a0, a1, a2, a3, a4, a5, a6, a7]) {
+            *o = a;
+        }
+    } else {
+        let (x0, rest) = xs.split_at(depth);
+        let (x1, rest) = rest.split_at(depth);
+        let (x2, x3) = rest.split_at(depth);
+        let [mut a0, mut a1, mut a2, mut a3] = [*b; 4];
+        for ((((wk, v0), v1), v2), v3) in panel.chunks_exact(COLS).zip(x0).zip(x1).zip(x2).zip(x3) {
+            for c in 0..COLS {
+                a0[c] = madd::<FMA>(*v0, wk[c], a0[c]);
+                a1[c] = madd::<FMA>(*v1, wk[c], a1[c]);
+                a2[c] = madd::<FMA>(*v2, wk[c], a2[c]);
+                a3[c] = madd::<FMA>(*v3, wk[c], a3[c]);
+            }
+        }
+        for (o, a) in out.iter_mut().zip([a0, a1, a2, a3]) {
+            *o = a;
         }
     }
-    [a0, a1, a2, a3]
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// Inputs of `rows × depth` times `depth × n`, plus `n` biases: fixed values in [-1, 1]
+    /// (and [-2, 7] for the biases) that are not all alike.
+    fn inputs(rows: usize, depth: usize, n: usize) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+        let x = (0..rows * depth)
+            .map(|i| ((i * 7919) % 23) as f32 / 11.0 - 1.0)
+            .collect();
+        let w = (0..depth * n)
+            .map(|i| ((i * 104_729) % 31) as f32 / 15.0 - 1.0)
+            .collect();
+        let bias = (0..n).map(|j| j as f32 * 0.25 - 2.0).collect();
+        (x, w, bias)
+    }
+
+    /// Each form this CPU runs gives the same bits as the others that fuse (the plain one
+    /// rounds twice, so it only comes close).
+    #[test]
+    fn every_kernel_agrees() {
+        let (rows, depth, n) = (19, 70, 37);
+        let (x, w, bias) = inputs(rows, depth, n);
+        let packed = Packed::new(&w, depth, n);
+        let run = |k: Kernel| {
+            let mut out = vec![f32::NAN; rows * n];
+            affine_on(k, &x, &packed, &bias, &mut out);
+            out
+        };
+        let plain = run(Kernel::Plain);
+        let fused: Vec<Vec<f32>> = [Kernel::Avx2Fma, Kernel::Avx512]
+            .into_iter()
+            .filter(|k| k.supported())
+            .map(run)
+            .collect();
+        eprintln!("kernels run here: plain and {} fused", fused.len());
+        for f in &fused {
+            assert_eq!(f, &fused[0]);
+            for (a, b) in f.iter().zip(&plain) {
+                assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "{a} vs {b}");
+            }
+        }
+    }
+
     /// Against the textbook triple loop in f64, on shapes with edges in both directions.
     #[test]
     fn matches_the_triple_loop() {
         for (rows, depth, n) in [(1, 1, 1), (4, 3, 16), (7, 5, 37), (32, 384, 48), (9, 17, 3)] {
-            let x: Vec<f32> = (0..rows * depth)
-                .map(|i| ((i * 7919) % 23) as f32 / 11.0 - 1.0)
-                .collect();
-            let w: Vec<f32> = (0..depth * n)
-                .map(|i| ((i * 104_729) % 31) as f32 / 15.0 - 1.0)
-                .collect();
-            let bias: Vec<f32> = (0..n).map(|j| j as f32 * 0.25 - 2.0).collect();
+            let (x, w, bias) = inputs(rows, depth, n);
             let mut out = vec![f32::NAN; rows * n];
             affine(&x, &Packed::new(&w, depth, n), &bias, &mut out);
             for i in 0..rows {

@@ -124,18 +124,21 @@ fn check(path: &Path, most: f32, mean_most: f64) {
     assert!(mean <= mean_most, "mean absolute difference {mean}");
 }
 
+/// A small stream for the tests below: a 320 ms window every 80 ms, 2 blocks.
+const SMALL: StreamConfig = StreamConfig {
+    window: 32,
+    hop: 8,
+    lookahead: 2,
+    layers: 2,
+};
+
 /// Streaming gives the frames the window it encodes would: frame k of a stream equals row k of
 /// the encoder run on the window ending where it was settled, and every frame of the audio
 /// comes out once, in order, whatever the chunk sizes.
 #[test]
 fn streaming_frames_come_out_once_in_order() {
     let Some(path) = installed() else { return };
-    let config = StreamConfig {
-        window: 32,
-        hop: 8,
-        lookahead: 2,
-        layers: 2,
-    };
+    let config = SMALL;
     let samples = love();
     let mut runs = Vec::new();
     for chunk in [160usize, 77, 1000] {
@@ -155,6 +158,50 @@ fn streaming_frames_come_out_once_in_order() {
     }
     assert_eq!(runs[0], runs[1]);
     assert_eq!(runs[0], runs[2]);
-    // Delay: (hop + lookahead) mel frames and 199 samples.
-    assert!((config.delay_seconds() - (10.0 * 160.0 + 199.0) / 16000.0).abs() < 1e-12);
+}
+
+/// The delay a stream reports bounds, tightly, how long after its centre (encoder frame k is
+/// centred on sample 320 k) each frame comes out: measured by pushing 10 ms at a time.
+#[test]
+fn streaming_delay_is_what_it_reports() {
+    let Some(path) = installed() else { return };
+    let config = SMALL;
+    let encoder = Encoder::load_blocks(&path, 32, 2).expect("encoder");
+    let mut s = StreamingEncoder::new(encoder, config).expect("stream");
+    let (mut pushed, mut worst) = (0usize, 0usize);
+    for c in love().chunks(160) {
+        pushed += c.len();
+        s.push(c, |k, _| {
+            let centre = 320 * k as usize;
+            assert!(pushed >= centre, "frame {k} came out before its centre");
+            worst = worst.max(pushed - centre);
+        })
+        .expect("push");
+    }
+    let bound = config.delay_seconds() * 16000.0;
+    assert!(
+        worst as f64 <= bound,
+        "waited {worst} samples, reported {bound}"
+    );
+    assert!(
+        worst as f64 > bound - 160.0,
+        "waited {worst} samples, reported {bound}"
+    );
+}
+
+/// An encoder holding only its first blocks encodes as the whole model does through them, and
+/// a stream cannot ask it for more.
+#[test]
+fn fewer_blocks_loaded_encode_the_same() {
+    let Some(path) = installed() else { return };
+    let mut whole = Encoder::load(&path, 32).expect("encoder");
+    let mut first = Encoder::load_blocks(&path, 32, 2).expect("encoder");
+    assert_eq!(first.n_layers(), 2);
+    let mel: Vec<f32> = (0..32 * whole.n_mels())
+        .map(|i| ((i * 7919) % 1000) as f32 / 500.0 - 1.0)
+        .collect();
+    let a = whole.encode(&mel, 2).expect("encode").to_vec();
+    assert_eq!(first.encode(&mel, 2).expect("encode"), &a[..]);
+    let config = StreamConfig { layers: 3, ..SMALL };
+    assert!(StreamingEncoder::new(first, config).is_err());
 }

@@ -49,6 +49,9 @@ pub struct LatencyRow {
     pub sync_checked: usize,
     /// Of those, frames showing the same mouth image and eyes.
     pub same_as_sync: usize,
+    /// Of those, frames whose nearest keyframe ([`Frame::nearest_key`]) is sync's: the same
+    /// mouth shape, whatever the blend or in-between.
+    pub key_as_sync: usize,
 }
 
 /// The frames `xsheet sync FILE` draws for each file (the default ears, no transcript: Whisper
@@ -204,6 +207,7 @@ pub fn latency_row_with(
                 row.sync_checked += 1;
                 row.same_as_sync +=
                     usize::from(lf.frame.image() == g.image() && lf.frame.eyes == g.eyes);
+                row.key_as_sync += usize::from(lf.frame.nearest_key() == g.nearest_key());
             }
         }
         let phn = wav.with_extension("phn");

@@ -274,7 +274,7 @@ def live(
     rounding: str = "cumulative",
     rules: str = "all",
     fallback: str = "hold",
-    recognizer: str = "pocketsphinx-allphone",
+    recognizer: str = "auto",
     limit_seconds: Optional[float] = None,
 ) -> Live:
     """Starts a live session (a WAV at real-time pace, a device, or pushed samples)."""
