@@ -290,6 +290,11 @@ pub struct BenchLatencyArgs {
     /// nearest keyframe).
     #[arg(long)]
     pub against_sync: bool,
+    /// Push each file at once, the audio being the clock, instead of playing it at real-time
+    /// pace: the same frames (they depend on the audio only), as fast as the CPU allows; the
+    /// latency columns are then 0.
+    #[arg(long)]
+    pub audio_clock: bool,
 }
 
 /// `n` of `of` as a percentage, or `-` where nothing was checked.
@@ -317,7 +322,12 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
     };
     println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tsame_as_sync\tcpu_per_audio_s\toverruns\tfiles\tkey_as_sync");
     for &d in &args.delay_ms {
-        let row = bench::latency_row_with(&wavs, d, &args.recognizer, sync.as_deref())?;
+        let pace = if args.audio_clock {
+            bench::Pace::AudioClock
+        } else {
+            bench::Pace::RealTime
+        };
+        let row = bench::latency_row_paced(&wavs, d, &args.recognizer, sync.as_deref(), pace)?;
         let total = row.frames.max(1) as f64;
         println!(
             "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{}\t{:.3}\t{}\t{}\t{}",

@@ -135,6 +135,31 @@ pub fn latency_row_with(
     recognizer: &str,
     sync: Option<&[Vec<Frame>]>,
 ) -> Result<LatencyRow, Error> {
+    latency_row_paced(wavs, delay_ms, recognizer, sync, Pace::RealTime)
+}
+
+/// How [`latency_row_paced`] feeds the files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Pace {
+    /// Each file played at real-time pace through the capture path, as a device is: every
+    /// figure, latency included.
+    RealTime,
+    /// Each file pushed at once, the audio being the clock (a frame goes out once the audio up to
+    /// its deadline has been pushed): the frames a paced run gives (they depend on the audio
+    /// only, not the wall clock) as fast as the CPU allows. Latency is then meaningless: its
+    /// columns are 0.
+    AudioClock,
+}
+
+/// [`latency_row_with`], the files fed as `pace` says.
+pub fn latency_row_paced(
+    wavs: &[PathBuf],
+    delay_ms: f64,
+    recognizer: &str,
+    sync: Option<&[Vec<Frame>]>,
+    pace: Pace,
+) -> Result<LatencyRow, Error> {
     let keymap = KeyMap::default();
     let mut row = LatencyRow {
         delay_ms,
@@ -146,21 +171,36 @@ pub fn latency_row_with(
     for (n, wav) in wavs.iter().enumerate() {
         let c0 = cpu_seconds();
         let mut frames: Vec<LiveFrame> = Vec::new();
-        let stats = super::run(
-            LiveOptions {
-                source: LiveSource::File(wav.clone()),
-                config: Config::default(),
-                delay: delay_ms / 1000.0,
-                fallback: Fallback::Hold,
-                keep_cuts: true,
-                recognizer: super::LiveRecognizer::Named(recognizer.to_string()),
-                ..LiveOptions::default()
+        let options = LiveOptions {
+            source: match pace {
+                Pace::RealTime => LiveSource::File(wav.clone()),
+                Pace::AudioClock => LiveSource::Pushed,
             },
-            |f| {
+            config: Config::default(),
+            delay: delay_ms / 1000.0,
+            fallback: Fallback::Hold,
+            keep_cuts: true,
+            recognizer: super::LiveRecognizer::Named(recognizer.to_string()),
+            ..LiveOptions::default()
+        };
+        let stats = match pace {
+            Pace::RealTime => super::run(options, |f| {
                 frames.push(*f);
                 Ok(())
-            },
-        )?;
+            })?,
+            Pace::AudioClock => {
+                let audio = xsheet_capture::read_all_16k(wav)?;
+                let mut session = super::Session::start(options)?;
+                session.push(&audio.samples, audio.rate)?;
+                session.finish_input();
+                for f in &mut session {
+                    let mut f = f?;
+                    f.latency_ms = None;
+                    frames.push(f);
+                }
+                session.stop()?
+            }
+        };
         cpu += cpu_seconds() - c0;
         audio += stats.audio_seconds;
         row.overruns += stats.overruns;
