@@ -52,7 +52,30 @@ def design(name, tiny=False):
             {"type": "relu"},
             {"type": "linear", "in": h, "out": N_CLASSES},
         ]
-    raise ValueError(f"unknown design {name!r} (tdnn, gru or probe)")
+    if name == "probe-gru":
+        # The probe's hidden layer, then a GRU over the encoder frames: the frames settled in
+        # earlier windows, each already heard by the encoder, give a longer past than the window
+        # (no lookahead: the GRU is causal).
+        h = 32 if tiny else 256
+        return [
+            {"type": "linear", "in": WHISPER_DIM, "out": h},
+            {"type": "relu"},
+            {"type": "layernorm", "dim": h},
+            {"type": "gru", "in": h, "hidden": h},
+            {"type": "linear", "in": h, "out": N_CLASSES},
+        ]
+    if name == "probe-conv":
+        # The probe's hidden layer, then a causal conv over the last 5 encoder frames (100 ms).
+        h = 32 if tiny else 256
+        return [
+            {"type": "linear", "in": WHISPER_DIM, "out": h},
+            {"type": "relu"},
+            {"type": "conv1d", "in": h, "out": h, "kernel": 5, "dilation": 1, "right": 0},
+            {"type": "relu"},
+            {"type": "layernorm", "dim": h},
+            {"type": "linear", "in": h, "out": N_CLASSES},
+        ]
+    raise ValueError(f"unknown design {name!r} (tdnn, gru, probe, probe-gru or probe-conv)")
 
 
 def right_context(layers):

@@ -27,7 +27,7 @@ import model
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--feats", required=True)
-    ap.add_argument("--design", required=True, choices=["tdnn", "gru", "probe"])
+    ap.add_argument("--design", required=True, choices=["tdnn", "gru", "probe", "probe-gru", "probe-conv"])
     ap.add_argument("--name", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--steps", type=int, default=2000)

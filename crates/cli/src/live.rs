@@ -320,7 +320,7 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
     } else {
         None
     };
-    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tsame_as_sync\tcpu_per_audio_s\toverruns\tfiles\tkey_as_sync");
+    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tsame_as_sync\tcpu_per_audio_s\toverruns\tfiles\tkey_as_sync\trecognizer");
     for &d in &args.delay_ms {
         let pace = if args.audio_clock {
             bench::Pace::AudioClock
@@ -330,7 +330,7 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
         let row = bench::latency_row_paced(&wavs, d, &args.recognizer, sync.as_deref(), pace)?;
         let total = row.frames.max(1) as f64;
         println!(
-            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{}\t{:.3}\t{}\t{}\t{}",
+            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{}\t{:.3}\t{}\t{}\t{}\t{}",
             row.p50_ms,
             row.p95_ms,
             row.max_ms,
@@ -341,7 +341,8 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
             row.cpu_per_audio_s,
             row.overruns,
             row.files,
-            share(row.key_as_sync, row.sync_checked)
+            share(row.key_as_sync, row.sync_checked),
+            row.recognizer
         );
         if std::env::var_os("XSHEET_DEBUG").is_some() {
             let why = row.differ;

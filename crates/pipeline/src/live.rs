@@ -268,6 +268,9 @@ impl LiveFrame {
 /// What a session did.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LiveStats {
+    /// The streaming recogniser that ran ([`Session::recognizer`]): with [`AUTO`], the model
+    /// chosen for the delay, or allphone where it fell back.
+    pub recognizer: String,
     /// Frames emitted.
     pub frames: u64,
     /// Seconds of audio heard.
@@ -415,6 +418,7 @@ impl Session {
             grace: 1.0 / fps,
         };
         let thread_stop = Arc::clone(&stop);
+        let thread_recognizer_name = recognizer_name.clone();
         let thread = std::thread::Builder::new()
             .name("xsheet-live-session".into())
             .spawn(move || {
@@ -464,7 +468,10 @@ impl Session {
                         chunks: VecDeque::with_capacity(CLOCK_CHUNKS + 1),
                     },
                     histogram: vec![0u64; HISTOGRAM_BINS],
-                    stats: LiveStats::default(),
+                    stats: LiveStats {
+                        recognizer: thread_recognizer_name,
+                        ..LiveStats::default()
+                    },
                     heard_end: 0,
                     last_at: Instant::now(),
                     ended: false,

@@ -465,6 +465,21 @@ impl Encoder {
     /// of frames, at most `max_frames`) through the first `layers` blocks (all, if more):
     /// `frames / 2` rows of `n_state` values. The final layer norm follows only the last block.
     pub fn encode(&mut self, mel: &[f32], layers: usize) -> Result<&[f32], Error> {
+        let rows = mel.len() / self.n_mels.max(1) / 2;
+        self.encode_rows(mel, layers, 0..rows)
+    }
+
+    /// [`encode`](Self::encode), but only the rows `keep` come out (`keep.len()` rows of
+    /// `n_state` values), computed exactly as `encode` computes them: every block before the last
+    /// runs on every row (its keys and values are all needed), the last block's attention output
+    /// and MLP only on `keep`. A streaming window keeps the few rows it settles, which saves about
+    /// a fifth of the work.
+    pub fn encode_rows(
+        &mut self,
+        mel: &[f32],
+        layers: usize,
+        keep: std::ops::Range<usize>,
+    ) -> Result<&[f32], Error> {
         let m = self.n_mels;
         let w = mel.len() / m;
         if mel.len() != w * m || w < 2 || !w.is_multiple_of(2) || w > self.max_frames {
@@ -476,6 +491,12 @@ impl Encoder {
             )));
         }
         let (n, t) = (self.n_state, w / 2);
+        if keep.start >= keep.end || keep.end > t {
+            return Err(Error::Invalid(format!(
+                "rows {}..{} of a window of {t} encoder rows",
+                keep.start, keep.end
+            )));
+        }
         // conv1 (k3, pad 1) as one product: row i of col1 is frames i-1, i, i+1.
         let col1 = &mut self.col1[..w * 3 * m];
         col1.fill(0.0);
@@ -518,12 +539,15 @@ impl Encoder {
         let scores = &mut self.scores[..t];
         let out = &mut self.out[..t * n];
         let hidden = &mut self.hidden[..t * 4 * n];
-        for block in &self.blocks[..used] {
+        for (b, block) in self.blocks[..used].iter().enumerate() {
+            // The rows this block's output is needed for: all, but in the last block.
+            let rows = if b + 1 == used { keep.clone() } else { 0..t };
+            let (lo, hi) = (rows.start * n, rows.end * n);
             block.attn_ln.apply(x, normed);
             gemm::affine(normed, &block.qkv, &block.qkv_bias, qkv);
             for h in 0..self.n_head {
                 let (qo, ko, vo) = (h * d, n + h * d, 2 * n + h * d);
-                for i in 0..t {
+                for i in rows.clone() {
                     let q = &qkv[i * 3 * n + qo..i * 3 * n + qo + d];
                     let mut top = f32::NEG_INFINITY;
                     for (j, s) in scores.iter_mut().enumerate() {
@@ -547,7 +571,9 @@ impl Encoder {
                     }
                 }
             }
-            gemm::affine(att, &block.out, &block.out_bias, out);
+            let (x, out, normed) = (&mut x[lo..hi], &mut out[lo..hi], &mut normed[lo..hi]);
+            let hidden = &mut hidden[..rows.len() * 4 * n];
+            gemm::affine(&att[lo..hi], &block.out, &block.out_bias, out);
             x.iter_mut().zip(out.iter()).for_each(|(x, o)| *x += o);
             block.mlp_ln.apply(x, normed);
             gemm::affine(normed, &block.mlp0, &block.mlp0_bias, hidden);
@@ -555,12 +581,13 @@ impl Encoder {
             gemm::affine(hidden, &block.mlp2, &block.mlp2_bias, out);
             x.iter_mut().zip(out.iter()).for_each(|(x, o)| *x += o);
         }
+        let (lo, hi) = (keep.start * n, keep.end * n);
         if used == self.model_layers {
-            self.ln_post.apply(x, out);
+            self.ln_post.apply(&x[lo..hi], &mut out[lo..hi]);
         } else {
-            out.copy_from_slice(x);
+            out[lo..hi].copy_from_slice(&x[lo..hi]);
         }
-        Ok(&self.out[..t * n])
+        Ok(&self.out[lo..hi])
     }
 }
 
@@ -676,10 +703,16 @@ impl Window<'_> {
         }
         scale_window(self.raw, *self.loudest, self.scaled);
         let n = self.encoder.n_state();
-        let enc = self.encoder.encode(self.scaled, self.config.layers)?;
         // Row j is centred on mel frame end − w + 2 j; those in [end − look − hop, end − look)
-        // are settled.
+        // are settled: rows (w − look − hop) / 2 up to (w − look) / 2, the only ones encoded in
+        // full.
+        let first = (w - self.config.lookahead - self.config.hop) / 2;
+        let settled = first..(w - self.config.lookahead) / 2;
+        let enc = self
+            .encoder
+            .encode_rows(self.scaled, self.config.layers, settled)?;
         for (j, row) in enc.chunks_exact(n).enumerate() {
+            let j = first + j;
             let centre = end - w as i64 + 2 * j as i64;
             if centre < 0 || centre < end - look - hop || centre >= end - look {
                 continue;

@@ -205,3 +205,26 @@ fn fewer_blocks_loaded_encode_the_same() {
     let config = StreamConfig { layers: 3, ..SMALL };
     assert!(StreamingEncoder::new(first, config).is_err());
 }
+
+/// Rows encoded alone (the last block run on them only) are the same bits as those rows of the
+/// whole window, for every depth, and a range outside the window is refused.
+#[test]
+fn some_rows_encode_as_the_whole_window_does() {
+    let Some(path) = installed() else { return };
+    let mut encoder = Encoder::load(&path, 64).expect("encoder");
+    let (m, n) = (encoder.n_mels(), encoder.n_state());
+    let mel: Vec<f32> = (0..64 * m)
+        .map(|i| ((i * 7919) % 1000) as f32 / 500.0 - 1.0)
+        .collect();
+    for layers in 1..=encoder.n_layers() {
+        let whole = encoder.encode(&mel, layers).expect("encode").to_vec();
+        for keep in [0..32, 28..30, 0..1, 31..32, 10..20] {
+            let part = encoder
+                .encode_rows(&mel, layers, keep.clone())
+                .expect("encode rows");
+            assert_eq!(part, &whole[keep.start * n..keep.end * n], "{layers} {keep:?}");
+        }
+    }
+    assert!(encoder.encode_rows(&mel, 2, 30..33).is_err());
+    assert!(encoder.encode_rows(&mel, 2, 5..5).is_err());
+}

@@ -14,6 +14,8 @@ use super::{LiveFrame, LiveOptions, LiveSource};
 pub struct LatencyRow {
     /// The delay D, in ms.
     pub delay_ms: f64,
+    /// The streaming recogniser that ran (the names, `+`-joined, if it differed between files).
+    pub recognizer: String,
     /// Capture-to-emit latency over every frame of every file, ms (nearest-rank on the sorted
     /// list): the median.
     pub p50_ms: f64,
@@ -202,6 +204,12 @@ pub fn latency_row_paced(
             }
         };
         cpu += cpu_seconds() - c0;
+        if !row.recognizer.split('+').any(|r| r == stats.recognizer) {
+            if !row.recognizer.is_empty() {
+                row.recognizer.push('+');
+            }
+            row.recognizer.push_str(&stats.recognizer);
+        }
         audio += stats.audio_seconds;
         row.overruns += stats.overruns;
         // The same recognizer offline: its committed cuts through the batch engine.
