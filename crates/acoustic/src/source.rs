@@ -376,7 +376,7 @@ impl PhonemeSource for AcousticRecognizer {
     fn cuts(&mut self, audio: Audio<'_>, _transcript: Option<&str>) -> Result<Cuts, Error> {
         let mut chunk = std::mem::take(&mut self.chunk);
         chunk.clear();
-        chunk.extend(audio.samples.iter().map(|&s| f32::from(s) / 32768.0));
+        chunk.extend_from_slice(audio.samples);
         let phones = self.phones(&chunk);
         self.chunk = chunk;
         Ok(Cuts {

@@ -144,7 +144,7 @@ fn offline_is_the_stream_fed_whole() {
     let mut src = AcousticSource::new(random_model(), DecoderConfig::default()).expect("source");
     let (streamed, _) = stream(&mut src, &audio.samples, 160);
     let mut rec = AcousticRecognizer::new(src);
-    let samples = audio.to_i16();
+    let samples = audio.quantized();
     let cuts = rec
         .cuts(
             Audio {

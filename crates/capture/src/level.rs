@@ -25,16 +25,7 @@ pub fn is_silent(samples: &[f32]) -> bool {
 /// Samples in [-1, 1] as 16-bit integers, the form pocketsphinx takes: `round(x × 32768)`,
 /// clamped to `i16`'s range (so 16-bit input decoded by this crate comes back bit-exact).
 pub fn to_i16(samples: &[f32]) -> Vec<i16> {
-    samples
-        .iter()
-        .map(|&x| {
-            if x.is_finite() {
-                (x * 32768.0).round().clamp(-32768.0, 32767.0) as i16
-            } else {
-                0
-            }
-        })
-        .collect()
+    xsheet_core::audio::to_i16(samples)
 }
 
 #[cfg(test)]

@@ -159,6 +159,12 @@ impl Audio {
         crate::to_i16(&self.samples)
     }
 
+    /// The samples rounded to the 16-bit grid, as the phoneme sources hear them (see
+    /// [`xsheet_core::audio::quantize_16`]).
+    pub fn quantized(&self) -> Vec<f32> {
+        xsheet_core::audio::quantize_16(&self.samples)
+    }
+
     /// What was not right in the file but could be read past (a truncated data chunk, say),
     /// each naming the file: [`WavInfo::warnings`] of [`Audio::source`].
     pub fn warnings(&self) -> &[Warning] {

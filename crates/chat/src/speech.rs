@@ -205,7 +205,7 @@ fn run(
                 source.warnings().iter().map(ToString::to_string).collect();
             let mut f32s = Vec::new();
             while source.read_chunk(&mut f32s).map_err(|e| e.to_string())? > 0 {}
-            let samples = xsheet_capture::to_i16(&f32s);
+            let heard = xsheet_core::audio::quantize_16(&f32s);
             if syncer.is_none() {
                 let s = Syncer::new(&SyncOptions {
                     ears: ears.clone(),
@@ -219,7 +219,7 @@ fn run(
                 return Err("the recogniser did not load".to_string());
             };
             let synced = s
-                .sync_samples(&samples, transcript.as_deref())
+                .sync_samples(&heard, transcript.as_deref())
                 .map_err(|e| e.to_string())?;
             let words = match &transcript {
                 Some(t) => xsheet_cuts::transcript::strip_tags(t).unwrap_or_default(),
@@ -232,7 +232,7 @@ fn run(
                     .join(" "),
             };
             warnings.extend(synced.warnings);
-            (samples, synced.cuts, words, warnings)
+            (xsheet_core::audio::to_i16(&heard), synced.cuts, words, warnings)
         }
     };
     let cuts = with_tail(cuts);

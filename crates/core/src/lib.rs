@@ -3,6 +3,7 @@
 //!
 //! The data flows one way through the stages built on it: capture → cuts → rules → frames → sinks.
 
+pub mod audio;
 pub mod cut;
 pub mod error;
 pub mod frame;
@@ -10,6 +11,8 @@ pub mod keymap;
 pub mod models;
 pub mod phone;
 pub mod phoneset;
+pub mod source;
+pub mod streaming;
 
 pub use cut::{Alphabet, Cuts, Emotion, EmotionScope, PhoneCut, WordCut, TIME_EPSILON};
 pub use error::{Error, Location, Result};
@@ -20,3 +23,5 @@ pub use keymap::{Key, KeyMap, KeySpec};
 pub use models::models_dir;
 pub use phone::{Manner, Phone};
 pub use phoneset::{LabelSpan, MapOptions, Mapped, Mapping, Warning};
+pub use source::{Audio, Heard, PhonemeSource, Transcriber, Utterance};
+pub use streaming::StreamingSource;

@@ -228,7 +228,7 @@ impl Ears {
     /// The cuts of 16 kHz samples in memory.
     pub fn cuts_of_samples(
         &mut self,
-        samples: &[i16],
+        samples: &[f32],
         transcript: Option<&str>,
     ) -> Result<Cuts, Error> {
         match &mut self.inner {
@@ -353,7 +353,7 @@ impl Ears {
                     let mut warnings = Vec::new();
                     let cuts = xsheet_capture::read_all_16k(&job.audio).and_then(|clip| {
                         warnings.extend(clip.warnings().iter().map(ToString::to_string));
-                        let samples = clip.to_i16();
+                        let samples = clip.quantized();
                         source
                             .cuts(
                                 Audio {

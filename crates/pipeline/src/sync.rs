@@ -214,10 +214,10 @@ impl Syncer {
         out.unwrap_or_else(|| Err(Error::Config(format!("{}: no result", audio.display()))))
     }
 
-    /// Lip-syncs 16 kHz samples in memory.
+    /// Lip-syncs 16 kHz samples in memory (in [-1, 1]).
     pub fn sync_samples(
         &mut self,
-        samples: &[i16],
+        samples: &[f32],
         transcript: Option<&str>,
     ) -> Result<Synced, Error> {
         let cuts = self.ears.cuts_of_samples(samples, transcript)?;

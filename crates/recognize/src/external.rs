@@ -96,7 +96,7 @@ mod tests {
             Some("tsv".into()),
         )
         .expect("parses");
-        let samples = [0i16; 16];
+        let samples = [0.0f32; 16];
         let audio = Audio {
             samples: &samples,
             path: Some(std::path::Path::new("/tmp/x.wav")),

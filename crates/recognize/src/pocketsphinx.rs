@@ -164,7 +164,8 @@ impl PocketSphinx {
 
     /// Aligns a transcript (emotion tags allowed; they are kept on the words).
     pub fn align(&mut self, audio: Audio<'_>, transcript: &str) -> Result<Cuts, Error> {
-        self.align_samples(&mut Samples::Memory(audio.samples), transcript)
+        let samples = xsheet_core::audio::to_i16(audio.samples);
+        self.align_samples(&mut Samples::Memory(&samples), transcript)
     }
 
     /// The cuts of a WAV file, read in chunks: with a transcript aligned, without recognised.
@@ -242,7 +243,10 @@ impl PocketSphinx {
             // the transcriber hears on its own.
             let mut heard_instead = None;
             if let (Some(a), true) = (&aligned, self.check && self.transcriber.is_some()) {
-                let heard = self.transcriber.as_mut().map(|t| t.hear_alone(chunk));
+                let heard = self
+                    .transcriber
+                    .as_mut()
+                    .map(|t| t.hear_alone(&xsheet_core::audio::from_i16(chunk)));
                 if let Some(Ok(heard)) = heard {
                     // Compared as phones, so that a word misheard as its near homophone
                     // ("artists" / "oddest") still fits.
@@ -332,7 +336,8 @@ impl PocketSphinx {
 
     /// Recognises speech with no transcript.
     pub fn recognize(&mut self, audio: Audio<'_>) -> Result<Cuts, Error> {
-        self.recognize_samples(&mut Samples::Memory(audio.samples))
+        let samples = xsheet_core::audio::to_i16(audio.samples);
+        self.recognize_samples(&mut Samples::Memory(&samples))
     }
 
     /// [`PocketSphinx::recognize`] on samples from memory or a file.
@@ -545,21 +550,32 @@ impl PocketSphinx {
             return chunks.iter().map(|_| Ok(None)).collect();
         }
         // Below -60 dBFS nothing is said; a recognizer would still find words in it.
-        let mut speech: Vec<Utterance<'_>> = Vec::with_capacity(chunks.len());
+        let mut speech: Vec<(&[i16], bool)> = Vec::with_capacity(chunks.len());
         let mut before: Option<(usize, usize)> = None;
         for (slot, range, c) in chunks {
             if !is_silent(c) {
-                speech.push(Utterance {
-                    samples: c,
-                    joined: before == Some((*slot, range.wrapping_sub(1))),
-                });
+                speech.push((c, before == Some((*slot, range.wrapping_sub(1)))));
                 before = Some((*slot, *range));
             } else {
                 before = None;
             }
         }
         let heard = match self.transcriber.as_mut() {
-            Some(t) => t.transcribe(&speech),
+            Some(t) => {
+                let samples: Vec<Vec<f32>> = speech
+                    .iter()
+                    .map(|(c, _)| xsheet_core::audio::from_i16(c))
+                    .collect();
+                let utterances: Vec<Utterance<'_>> = samples
+                    .iter()
+                    .zip(&speech)
+                    .map(|(s, (_, joined))| Utterance {
+                        samples: s,
+                        joined: *joined,
+                    })
+                    .collect();
+                t.transcribe(&utterances)
+            }
             None => {
                 if self.words.is_none() {
                     match WordRecognizer::new(&self.model, true) {
@@ -570,8 +586,8 @@ impl PocketSphinx {
                 let mut out = Vec::with_capacity(speech.len());
                 let mut failed = None;
                 if let Some(rec) = self.words.as_mut() {
-                    for c in &speech {
-                        match rec.words(c.samples) {
+                    for (c, _) in &speech {
+                        match rec.words(c) {
                             Ok(ws) => out.push(
                                 ws.into_iter()
                                     .map(|w| Heard {

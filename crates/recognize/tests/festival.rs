@@ -37,7 +37,7 @@ fn festival_fixtures_align_within_20_ms() {
         ("apple", "Hide the apple"),
     ] {
         let audio = xsheet_capture::read_all_16k(fixture(&format!("{name}.wav"))).expect("wav");
-        let samples = audio.to_i16();
+        let samples = audio.quantized();
         let cuts = sphinx
             .cuts(
                 Audio {
@@ -94,7 +94,7 @@ fn silence_and_empty_audio_give_rest_not_errors() {
         )
         .expect("empty is fine");
     assert!(empty.phones.is_empty());
-    let quiet = vec![0i16; 16_000];
+    let quiet = vec![0.0f32; 16_000];
     let cuts = sphinx
         .cuts(
             Audio {

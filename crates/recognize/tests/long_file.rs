@@ -47,7 +47,7 @@ fn a_long_file_read_in_chunks_gives_the_cuts_of_memory() {
     }
     w.finalize().expect("finalize");
 
-    let whole = xsheet_capture::read_all_16k(&path).expect("read").to_i16();
+    let whole = xsheet_capture::read_all_16k(&path).expect("read").quantized();
     assert!(whole.len() > 20 * 16_000);
     // A fresh decoder for each run: what one utterance leaves in it (the cepstral means) moves
     // the next one's boundaries by a frame here and there.

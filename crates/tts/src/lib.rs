@@ -177,7 +177,7 @@ pub(crate) fn align(
     };
     sphinx.align(
         xsheet_recognize::Audio {
-            samples,
+            samples: &xsheet_core::audio::from_i16(samples),
             path: None,
         },
         text,

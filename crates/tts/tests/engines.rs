@@ -118,7 +118,7 @@ fn festival_timings_agree_with_a_forced_alignment_of_its_wave() {
             let aligned = aligner
                 .align(
                     xsheet_recognize::Audio {
-                        samples: &speech.samples,
+                        samples: &xsheet_core::audio::from_i16(&speech.samples),
                         path: None,
                     },
                     &plain,

@@ -168,7 +168,7 @@ fn piper_cuts_agree_with_a_forced_alignment_of_its_wave() {
         let aligned = aligner
             .align(
                 xsheet_recognize::Audio {
-                    samples: &speech.samples,
+                    samples: &xsheet_core::audio::from_i16(&speech.samples),
                     path: None,
                 },
                 &plain,

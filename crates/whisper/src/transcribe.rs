@@ -154,7 +154,7 @@ impl Whisper {
     /// One utterance alone with a shortened encoder, guarded against the loops a short window
     /// brings: a loop is decoded again with more context after the speech, and a loop that
     /// persists is cut where it starts repeating.
-    fn transcribe_fit(&mut self, utterance: &[i16]) -> Result<Vec<Heard>, Error> {
+    fn transcribe_fit(&mut self, utterance: &[f32]) -> Result<Vec<Heard>, Error> {
         let seconds = utterance.len() as f64 / RATE;
         let margins = [FIT_MARGIN, FIT_RETRY];
         let mut last = Vec::new();
@@ -184,12 +184,11 @@ impl Whisper {
     /// says whether decoding stopped at the token limit.
     fn transcribe_alone(
         &mut self,
-        utterance: &[i16],
+        utterance: &[f32],
         ctx: usize,
     ) -> Result<(Vec<Heard>, bool), Error> {
         self.window.clear();
-        self.window
-            .extend(utterance.iter().map(|&s| f32::from(s) / 32_768.0));
+        self.window.extend_from_slice(utterance);
         let seconds = utterance.len() as f64 / RATE;
         let limit = max_tokens(seconds);
         let tokens = self.decode(Pass::Alone { ctx, limit })?;
@@ -336,7 +335,7 @@ impl Whisper {
                 .extend(std::iter::repeat_n(0.0f32, (gap * RATE) as usize));
             let start = self.window.len() as f64 / RATE;
             self.window
-                .extend(u.samples.iter().map(|&s| f32::from(s) / 32_768.0));
+                .extend_from_slice(u.samples);
             let end = self.window.len() as f64 / RATE;
             spans.push((start, end));
         }
@@ -656,7 +655,7 @@ impl Transcriber for Whisper {
         &self.name
     }
 
-    fn hear_alone(&mut self, samples: &[i16]) -> Result<Vec<Heard>, xsheet_core::Error> {
+    fn hear_alone(&mut self, samples: &[f32]) -> Result<Vec<Heard>, xsheet_core::Error> {
         // The shortened window: a check needs the words, not the best of them.
         Ok(self.transcribe_fit(samples)?)
     }

@@ -110,7 +110,7 @@
 //! use xsheet::recognize::{Audio, PhonemeSource, PocketSphinx, Recognizer};
 //!
 //! let audio = xsheet::capture::read_all_16k("../../fixtures/love.wav")?;
-//! let samples = audio.to_i16();
+//! let samples = audio.quantized();
 //! let mut sphinx = PocketSphinx::new(Recognizer::Words)?;
 //! let cuts = sphinx.cuts(Audio { samples: &samples, path: None }, Some("I love <love> you."))?;
 //! let words: Vec<&str> = cuts.words.iter().map(|w| w.word.as_str()).collect();
