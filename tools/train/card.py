@@ -43,7 +43,7 @@ if whisper:
                   f"log-mel (80 Slaney bands, log10, Whisper's scaling), its convolutions and its first "
                   f"{fe['layers']} blocks, on a sliding window of {fe['window']} mel frames every {fe['hop']}, "
                   f"frames settled {fe['lookahead']} mel frames before the window's end "
-                  "(crates/whisper/src/encoder.rs; docs/ACOUSTIC.md); normalised by the mean and std in the "
+                  "(crates/acoustic/src/encoder.rs; docs/ACOUSTIC.md); normalised by the mean and std in the "
                   "model file. The encoder's weights are OpenAI's (MIT), from the installed Whisper model "
                   "(tools/setup), not in this file.")
 else:

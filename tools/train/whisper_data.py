@@ -57,7 +57,7 @@ def features_bin():
         return env
     b = make_data.ROOT / "target/release/examples/whisper_features"
     if not b.exists():
-        subprocess.run(["cargo", "build", "-q", "--release", "-p", "xsheet-whisper", "--example",
+        subprocess.run(["cargo", "build", "-q", "--release", "-p", "xsheet-acoustic", "--example",
                         "whisper_features"], cwd=make_data.ROOT, check=True)
     return str(b)
 

@@ -1,6 +1,6 @@
 """The independent reference for crates/whisper's encoder (tests/encoder_ct2.rs).
 
-  whisper_reference.py [--ct2 DIR] [--out crates/whisper/tests/data/love.ct2.json]
+  whisper_reference.py [--ct2 DIR] [--out crates/acoustic/tests/data/love.ct2.json]
 
 On the first 64 mel frames of fixtures/love.wav:
 - the causal Whisper log-mel, written here in numpy from Whisper's definition (400-point periodic
@@ -58,7 +58,7 @@ def main():
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--ct2")
-    ap.add_argument("--out", default=str(ROOT / "crates/whisper/tests/data/love.ct2.json"))
+    ap.add_argument("--out", default=str(ROOT / "crates/acoustic/tests/data/love.ct2.json"))
     a = ap.parse_args()
     x, sr = sf.read(str(ROOT / "fixtures/love.wav"), dtype="float32")
     if sr != 16000 or x.ndim != 1:

@@ -7,18 +7,24 @@
 //!             512 FFT, 40 mels)             gru, linear; ring buffers)          lag Viterbi)
 //! ```
 //!
-//! [`AcousticSource`] is a [`StreamingSource`](xsheet_recognize::streaming::StreamingSource)
+//! [`AcousticSource`] is a [`StreamingSource`](xsheet_core::StreamingSource)
 //! (`xsheet live --recognizer acoustic`); [`AcousticRecognizer`] runs the same over a whole
-//! recording as a [`PhonemeSource`](xsheet_recognize::PhonemeSource)
+//! recording as a [`PhonemeSource`](xsheet_core::PhonemeSource)
 //! (`xsheet cuts --recognizer acoustic`). The model files and the front end follow the contract
 //! in `docs/ACOUSTIC.md`: `models/acoustic/NAME.json` and `NAME.bin`. The delay a phone's
 //! commitment adds is [`AcousticSource::commit_delay`]: (lag + R) × 10 ms + 17.5 ms.
 //! Nothing is allocated per frame once a source is made.
+//!
+//! [`encoder`] is Whisper's encoder in Rust, on a sliding window (the probes' front end), with its
+//! weights from the installed Whisper model (`xsheet-whisper-model`): no whisper.cpp, no
+//! PocketSphinx.
 
 pub mod decoder;
+pub mod encoder;
 pub mod error;
 pub mod find;
 pub mod frontend;
+mod gemm;
 pub mod network;
 pub mod source;
 

@@ -58,7 +58,7 @@ struct WhisperDesc {
 pub enum Input {
     /// The log-mel of [`crate::frontend`], one frame per 10 ms.
     LogMel,
-    /// Whisper's encoder on a sliding window (`xsheet_whisper::encoder`), one frame per 20 ms.
+    /// Whisper's encoder on a sliding window (`crate::encoder`), one frame per 20 ms.
     Whisper(WhisperFront),
 }
 

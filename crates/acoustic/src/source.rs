@@ -11,10 +11,9 @@
 //! which need the audio up to `R` network frames after it, and the front end's own delay.
 
 use xsheet_core::{Alphabet, Cuts, Error, Phone, PhoneCut};
-use xsheet_recognize::streaming::StreamingSource;
-use xsheet_recognize::{Audio, PhonemeSource};
+use xsheet_core::{Audio, PhonemeSource, StreamingSource};
 
-use xsheet_whisper::encoder::{Encoder, StreamConfig, StreamingEncoder};
+use crate::encoder::{Encoder, StreamConfig, StreamingEncoder};
 
 use crate::decoder::{Decoder, DecoderConfig};
 use crate::frontend::{FrontEnd, HOP, WINDOW};
@@ -99,7 +98,7 @@ impl Timing {
 
 /// Whisper's encoder as a model file asks for it, from the installed Whisper model.
 fn whisper_encoder(w: &WhisperFront) -> Result<StreamingEncoder, Error> {
-    let (path, _) = xsheet_whisper::models::resolve(&w.model)?;
+    let (path, _) = xsheet_whisper_model::models::resolve(&w.model)?;
     let encoder = Encoder::load_blocks(&path, w.window, w.layers)?;
     if encoder.n_state() != w.dim {
         return Err(Error::Config(format!(

@@ -9,7 +9,7 @@ use std::cell::Cell;
 use std::path::Path;
 
 use xsheet_acoustic::{AcousticSource, DecoderConfig, Network};
-use xsheet_recognize::streaming::StreamingSource;
+use xsheet_core::StreamingSource;
 
 struct Counting;
 

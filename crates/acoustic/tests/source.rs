@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 use xsheet_acoustic::{AcousticRecognizer, AcousticSource, DecoderConfig, Network};
 use xsheet_core::PhoneCut;
-use xsheet_recognize::streaming::StreamingSource;
-use xsheet_recognize::{Audio, PhonemeSource};
+use xsheet_core::StreamingSource;
+use xsheet_core::{Audio, PhonemeSource};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")

@@ -18,7 +18,7 @@ use serde_json::Value;
 use xsheet_acoustic::frontend::N_MELS;
 use xsheet_acoustic::network::WHISPER_KIND;
 use xsheet_acoustic::{FrontEnd, Input, Network};
-use xsheet_whisper::encoder::{Encoder, StreamConfig, StreamingEncoder};
+use xsheet_acoustic::encoder::{Encoder, StreamConfig, StreamingEncoder};
 
 fn data() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")
@@ -208,7 +208,7 @@ fn whisper_probe(net: &mut Network, v: &Value, samples: &[f32]) {
     let Input::Whisper(w) = net.input().clone() else {
         panic!("{name}: the vectors are a Whisper probe's, the model is not");
     };
-    let path = match xsheet_whisper::models::resolve(&w.model) {
+    let path = match xsheet_whisper_model::models::resolve(&w.model) {
         Ok((p, _)) => p,
         Err(e) => {
             eprintln!("SKIPPED: {name} end to end: {e}");

@@ -13,6 +13,7 @@ pub mod phone;
 pub mod phoneset;
 pub mod source;
 pub mod streaming;
+pub mod words;
 
 pub use cut::{Alphabet, Cuts, Emotion, EmotionScope, PhoneCut, WordCut, TIME_EPSILON};
 pub use error::{Error, Location, Result};

@@ -12,15 +12,7 @@ pub struct Dictionary {
     words: HashMap<String, Vec<Vec<Phone>>>,
 }
 
-/// A word as the dictionary spells it: lower case, letters, digits and apostrophes kept.
-pub fn normalize(word: &str) -> String {
-    word.chars()
-        .filter(|c| c.is_alphanumeric() || *c == '\'' || *c == '-')
-        .flat_map(char::to_lowercase)
-        .collect::<String>()
-        .trim_matches(|c| c == '\'' || c == '-')
-        .to_string()
-}
+pub use xsheet_core::words::normalize;
 
 impl Dictionary {
     /// Reads a dictionary file. Lines that do not parse are errors naming the line.

@@ -1,7 +1,7 @@
 //! Prints the words Whisper hears in WAV files, packed into shared windows:
 //! `cargo run --release -p xsheet-whisper --example hear -- a.wav b.wav ...`
 
-use xsheet_recognize::{Transcriber, Utterance};
+use xsheet_core::{Transcriber, Utterance};
 use xsheet_whisper::{Whisper, WhisperOptions, Window};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -16,8 +16,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use whisper_rs::{
     FullParams, SamplingStrategy, WhisperContext, WhisperContextParameters, WhisperState,
 };
-use xsheet_recognize::dict::normalize;
-use xsheet_recognize::{Heard, Transcriber, Utterance};
+use xsheet_core::words::normalize;
+use xsheet_core::{Heard, Transcriber, Utterance};
 
 use crate::models::{self, ModelName};
 use crate::Error;

@@ -15,8 +15,8 @@
 use std::path::Path;
 
 use serde_json::Value;
-use xsheet_whisper::encoder::{scale_window, Encoder, StreamConfig, StreamingEncoder, SILENCE};
-use xsheet_whisper::{models, ModelName};
+use xsheet_acoustic::encoder::{scale_window, Encoder, StreamConfig, StreamingEncoder, SILENCE};
+use xsheet_whisper_model::{models, ModelName};
 
 fn reference() -> Value {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/love.ct2.json");

@@ -23,8 +23,8 @@ use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
 
 use crate::gemm::{self, Packed};
-use crate::ggml::GgmlModel;
-use crate::Error;
+use xsheet_whisper_model::ggml::GgmlModel;
+use xsheet_whisper_model::Error;
 
 /// Whisper's sample rate.
 pub const SAMPLE_RATE: u32 = 16_000;

@@ -11,8 +11,8 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-use xsheet_whisper::encoder::{Encoder, StreamConfig, StreamingEncoder};
-use xsheet_whisper::models;
+use xsheet_acoustic::encoder::{Encoder, StreamConfig, StreamingEncoder};
+use xsheet_whisper_model::models;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
