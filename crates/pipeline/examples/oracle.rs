@@ -14,7 +14,7 @@
 use std::error::Error;
 use std::path::PathBuf;
 
-use xsheet::rules::{Config, Fallback};
+use xsheet_rules::{Config, Fallback};
 use xsheet_pipeline::live::{LiveOptions, LiveRecognizer, LiveSource, Session};
 use xsheet_recognize::streaming::Replay;
 
@@ -43,12 +43,12 @@ fn main() -> Result<(), Box<dyn Error>> {
         let (mut same, mut total) = (0usize, 0usize);
         let (mut same_sync, mut key_sync, mut total_sync) = (0usize, 0usize, 0usize);
         for (n, file) in files.iter().enumerate() {
-            let cuts = xsheet::cuts::read_file(file, Some("timit"), &Default::default())?.cuts;
-            let all = xsheet::Cuts {
+            let cuts = xsheet_cuts::read_file(file, Some("timit"), &Default::default())?.cuts;
+            let all = xsheet_core::Cuts {
                 phones: cuts.phones.clone(),
                 ..Default::default()
             };
-            let offline = xsheet::rules::animate(&all, &Config::default())?;
+            let offline = xsheet_rules::animate(&all, &Config::default())?;
             let end = cuts.phones.last().map_or(0.0, |c| c.end);
             let mut session = Session::start(LiveOptions {
                 source: LiveSource::Pushed,

@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use xsheet::rules::{Config, Provenance};
+use xsheet_rules::{Config, Provenance};
 use xsheet_pipeline::live::{run, LiveOptions, LiveRecognizer, LiveSource, Session};
 use xsheet_recognize::streaming::Replay;
 
@@ -16,8 +16,8 @@ fn fixture(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn hand_labels(name: &str) -> xsheet::Cuts {
-    xsheet::cuts::read_file(&fixture(name), Some("timit"), &Default::default())
+fn hand_labels(name: &str) -> xsheet_core::Cuts {
+    xsheet_cuts::read_file(&fixture(name), Some("timit"), &Default::default())
         .expect("hand labels")
         .cuts
 }
@@ -25,7 +25,7 @@ fn hand_labels(name: &str) -> xsheet::Cuts {
 #[test]
 fn replayed_cuts_at_a_long_delay_give_the_batch_engines_frames() {
     let cuts = hand_labels("movie.phn");
-    let offline = xsheet::rules::animate(&cuts, &Config::default()).expect("batch");
+    let offline = xsheet_rules::animate(&cuts, &Config::default()).expect("batch");
     let replay = Replay::new(cuts.phones.clone(), 0.09).expect("replay");
     let mut session = Session::start(LiveOptions {
         source: LiveSource::Pushed,

@@ -5,16 +5,24 @@
 //! (Dartmouth, 2004). Phoneme cuts go in; a mouth animation on 8 keyframes and their strips of
 //! in-betweens comes out, at any fps, synchronised to the audio.
 //!
-//! The data flows one way, one crate per stage, all re-exported here:
+//! The data flows one way, one crate per stage, all re-exported here. Without default features
+//! only pure Rust is built (the first rows); each backend is a Cargo feature:
 //!
-//! | stage | module | what it does |
-//! |---|---|---|
-//! | types | [`core`] | phones, phone sets, keyframes, cuts, frames, the one [`Error`] |
-//! | capture | [`capture`] | WAV in, any rate, depth and channel count, resampled to 16 kHz |
-//! | phoneme cuts | [`recognize`] | forced alignment and recognition (PocketSphinx), files, external programs |
-//! | cuts | [`cuts`] | read and write TextGrid, TIMIT, HTK, Festival, MBROLA, Sphinx, JSON, TSV |
-//! | rules | [`rules`] | the X-sheet, the master structure and the one streaming rule engine |
-//! | frames out | [`export`] | JSON, X-sheets, TSV, Rhubarb-compatible cues, Moho `.dat` |
+//! | stage | module | feature | what it does |
+//! |---|---|---|---|
+//! | types | [`core`] | | phones, phone sets, keyframes, cuts, frames, the source traits, the one [`Error`] |
+//! | audio in | [`capture`] | | WAV and Ogg in, any rate, depth and channel count, resampled to 16 kHz |
+//! | cuts | [`cuts`] | | read and write TextGrid, TIMIT, HTK, Festival, MBROLA, Sphinx, JSON, TSV |
+//! | rules | [`rules`] | | the X-sheet, the master structure and the one streaming rule engine |
+//! | frames out | [`export`] | | JSON, X-sheets, TSV, Rhubarb-compatible cues, Moho `.dat` |
+//! | avatars, pictures | [`avatar`], [`render`] | | avatar packages; frames drawn to PNGs, sheets, GIF, APNG, video |
+//! | phoneme cuts | `recognize` | `pocketsphinx` | forced alignment and recognition (PocketSphinx), files, external programs |
+//! | words | `whisper`, `whisper_model` | `whisper` | Whisper's words (whisper.cpp); its model files (pure Rust) |
+//! | streaming ears | `acoustic` | `acoustic` | the acoustic models trained here, over Whisper's encoder in Rust |
+//! | speech | `tts` | `tts` | eSpeak NG, Festival and Piper, with their phone timings |
+//! | devices | `device` | `device` | audio capture and playback (cpal) |
+//! | pipelines | `pipeline` | `pipeline` | sync, live and eval as library calls; the recogniser registry |
+//! | services | `view`, `chat`, `rhubarb` | `view`, `chat`, `rhubarb` | the live view, the chat, the Rhubarb drop-in |
 //!
 //! ## From cuts to frames
 //!
@@ -107,7 +115,9 @@
 //! With a transcript the phones are force-aligned; without, they are recognised:
 //!
 //! ```
-//! use xsheet::recognize::{Audio, PhonemeSource, PocketSphinx, Recognizer};
+//! # #[cfg(feature = "pocketsphinx")] {
+//! use xsheet::recognize::{PocketSphinx, Recognizer};
+//! use xsheet::{Audio, PhonemeSource};
 //!
 //! let audio = xsheet::capture::read_all_16k("../../fixtures/love.wav")?;
 //! let samples = audio.quantized();
@@ -117,6 +127,7 @@
 //! assert_eq!(words, ["I", "love", "you"]);
 //! let animation = xsheet::rules::animate(&cuts, &Default::default())?;
 //! assert!(animation.frames.iter().any(|f| f.emotion == Some(xsheet::Emotion::Love)));
+//! # }
 //! # Ok::<(), xsheet::Error>(())
 //! ```
 //!
@@ -139,14 +150,38 @@
 //! # Ok::<(), xsheet::Error>(())
 //! ```
 
+pub use xsheet_avatar as avatar;
 pub use xsheet_capture as capture;
 pub use xsheet_core as core;
 pub use xsheet_cuts as cuts;
 pub use xsheet_export as export;
-pub use xsheet_recognize as recognize;
+pub use xsheet_render as render;
 pub use xsheet_rules as rules;
 
+#[cfg(feature = "acoustic")]
+pub use xsheet_acoustic as acoustic;
+#[cfg(feature = "chat")]
+pub use xsheet_chat as chat;
+#[cfg(feature = "device")]
+pub use xsheet_live as device;
+#[cfg(feature = "eval")]
+pub use xsheet_eval as eval;
+#[cfg(feature = "pipeline")]
+pub use xsheet_pipeline as pipeline;
+#[cfg(feature = "pocketsphinx")]
+pub use xsheet_recognize as recognize;
+#[cfg(feature = "rhubarb")]
+pub use xsheet_rhubarb as rhubarb;
+#[cfg(feature = "tts")]
+pub use xsheet_tts as tts;
+#[cfg(feature = "view")]
+pub use xsheet_view as view;
+#[cfg(feature = "whisper")]
+pub use xsheet_whisper as whisper;
+#[cfg(any(feature = "whisper", feature = "acoustic"))]
+pub use xsheet_whisper_model as whisper_model;
+
 pub use xsheet_core::{
-    Alphabet, Animation, Cuts, Emotion, Error, Eyes, Frame, Key, KeyMap, Keys, Phone, PhoneCut,
-    PhoneRecord, WordCut, WordRecord,
+    Alphabet, Animation, Audio, Cuts, Emotion, Error, Eyes, Frame, Key, KeyMap, Keys, Phone,
+    PhoneCut, PhoneRecord, PhonemeSource, StreamingSource, WordCut, WordRecord,
 };
