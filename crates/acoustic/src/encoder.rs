@@ -6,7 +6,7 @@
 //! milliseconds: the first positions of the positional embedding, as whisper.cpp does with a
 //! reduced `audio_ctx`. [`WhisperMel`] is Whisper's log-mel, made causal; [`StreamingEncoder`]
 //! joins them: 16 kHz samples in, one 384-value encoder frame per 20 ms out, each a fixed number
-//! of milliseconds after its centre ([`StreamConfig::delay_seconds`]).
+//! of milliseconds after its centre ([`StreamConfig::delay`]).
 //!
 //! Everything is allocated when these are made; feeding samples allocates nothing.
 //!
@@ -633,7 +633,7 @@ impl StreamConfig {
 
     /// The most an encoder frame waits after its centre before it comes out: (hop +
     /// lookahead) mel frames, and the 199 samples the last mel frame reads past its centre.
-    pub fn delay_seconds(&self) -> f64 {
+    pub fn delay(&self) -> f64 {
         ((self.hop + self.lookahead) * HOP + N_FFT / 2 - 1) as f64 / f64::from(SAMPLE_RATE)
     }
 }

@@ -178,7 +178,7 @@ fn streaming_delay_is_what_it_reports() {
         })
         .expect("push");
     }
-    let bound = config.delay_seconds() * 16000.0;
+    let bound = config.delay() * 16000.0;
     assert!(
         worst as f64 <= bound,
         "waited {worst} samples, reported {bound}"

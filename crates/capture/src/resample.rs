@@ -78,7 +78,7 @@ impl std::fmt::Debug for Resampler16k {
             .field("channels", &self.channels)
             .field("chunk_in", &self.chunk_in())
             .field("chunk_out", &self.chunk_out())
-            .field("output_delay", &self.output_delay())
+            .field("output_delay_samples", &self.output_delay_samples())
             .field("frames_in", &self.frames_in)
             .field("emitted", &self.emitted)
             .finish()
@@ -195,10 +195,15 @@ impl Resampler16k {
         self.engine.as_ref().map_or(1, |e| e.out.len())
     }
 
-    /// The delay the FFT resampler adds, in 16 kHz output samples (rubato's `output_delay()`;
-    /// 0 when passing through). The output is already compensated for it (see the type's docs):
-    /// this is the latency it costs.
-    pub fn output_delay(&self) -> usize {
+    /// The delay the FFT resampler adds, in seconds (rubato's `output_delay()`; 0 when passing
+    /// through). The output is already compensated for it (see the type's docs): this is the
+    /// latency it costs.
+    pub fn output_delay(&self) -> f64 {
+        xsheet_core::audio::seconds(self.output_delay_samples() as u64)
+    }
+
+    /// [`output_delay`](Self::output_delay) in 16 kHz output samples.
+    pub fn output_delay_samples(&self) -> usize {
         self.engine.as_ref().map_or(0, |e| e.delay)
     }
 

@@ -402,8 +402,13 @@ impl WavSource {
         &self.info.warnings
     }
 
-    /// The delay the resampler adds and this reader removes, in 16 kHz samples (0 at 16 kHz in).
-    pub fn resampler_delay(&self) -> usize {
+    /// The delay the resampler adds and this reader removes, in seconds (0 at 16 kHz in).
+    pub fn resampler_delay(&self) -> f64 {
+        xsheet_core::audio::seconds(self.resampler_delay_samples() as u64)
+    }
+
+    /// [`resampler_delay`](Self::resampler_delay) in 16 kHz samples.
+    pub fn resampler_delay_samples(&self) -> usize {
         if self.info.sample_rate == TARGET_RATE {
             0
         } else {

@@ -163,7 +163,7 @@ fn sixteen_khz_passes_through_exactly() {
     let bytes = wav_bytes(16000, 1, Enc::I16, Form::Plain, &signal);
     let path = dir.write("pass.wav", &bytes);
     let source = WavSource::open(&path).expect("open");
-    assert_eq!(source.resampler_delay(), 0);
+    assert_eq!(source.resampler_delay(), 0.0);
     let audio = read_all_16k(&path).expect("read");
     let back = xsheet_capture::to_i16(&audio.samples);
     let want: Vec<i16> = signal.iter().map(|&x| quantize(x, 16) as i16).collect();

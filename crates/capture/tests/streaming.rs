@@ -127,9 +127,9 @@ fn resampler_delays_are_half_an_output_chunk() {
         (192000, 175),
     ] {
         let r = Resampler16k::with_chunk(rate, 1, 4096).expect("resampler");
-        assert_eq!(r.output_delay(), delay, "{rate} Hz");
+        assert_eq!(r.output_delay_samples(), delay, "{rate} Hz");
         assert_eq!(
-            r.output_delay() * 2,
+            r.output_delay_samples() * 2,
             r.chunk_out() * usize::from(rate != 16000)
         );
         let src = WavSource::from_reader(
@@ -137,11 +137,11 @@ fn resampler_delays_are_half_an_output_chunk() {
             "mem.wav",
         )
         .expect("open");
-        assert_eq!(src.resampler_delay(), delay, "{rate} Hz");
+        assert_eq!(src.resampler_delay_samples(), delay, "{rate} Hz");
     }
     let live = Resampler16k::new(48000, 2).expect("resampler");
     assert_eq!(live.chunk_in(), 1050);
-    assert_eq!(live.output_delay(), 175); // 10.9 ms
+    assert_eq!(live.output_delay_samples(), 175); // 10.9 ms
 }
 
 fn run_resampler(rate: u32, channels: usize, input: &[f32], cuts: &[usize]) -> Vec<f32> {

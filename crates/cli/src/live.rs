@@ -156,7 +156,7 @@ pub fn live(args: LiveArgs) -> Result<()> {
         session.input_info().name,
         session.input_info().rate,
         args.delay_ms,
-        session.capture_delay() as f64 / 16.0,
+        session.capture_delay() * 1000.0,
         session.recognizer(),
         session.lookahead() * 1000.0
     );
@@ -168,7 +168,7 @@ pub fn live(args: LiveArgs) -> Result<()> {
             m.info.rate,
             m.info.channels,
             m.info.format,
-            m.output_delay as f64 * 1000.0 / f64::from(m.info.rate),
+            m.output_delay * 1000.0,
             m.device_latency.as_secs_f64() * 1000.0
         );
     }

@@ -579,7 +579,7 @@ impl LiveInput {
         shared: Arc<Shared>,
     ) -> Result<LiveInput> {
         let delay =
-            resampler.output_delay() + resampler.output_len(info.chunk_frames as u64) as usize;
+            resampler.output_delay_samples() + resampler.output_len(info.chunk_frames as u64) as usize;
         let (tx, rx) = crossbeam_channel::bounded(CHANNEL_DEPTH);
         let consumer = std::thread::Builder::new()
             .name("xsheet-live-consumer".into())
@@ -790,9 +790,14 @@ impl LiveInput {
         self.past_xruns + self.shared.xruns.load(Ordering::Relaxed)
     }
 
-    /// The delay the capture path adds, in 16 kHz samples: one capture chunk plus the
-    /// resampler's filter delay.
-    pub fn output_delay(&self) -> usize {
+    /// The delay the capture path adds, in seconds: one capture chunk plus the resampler's
+    /// filter delay.
+    pub fn output_delay(&self) -> f64 {
+        xsheet_core::audio::seconds(self.delay as u64)
+    }
+
+    /// [`output_delay`](Self::output_delay) in 16 kHz samples.
+    pub fn output_delay_samples(&self) -> usize {
         self.delay
     }
 

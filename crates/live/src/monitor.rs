@@ -374,7 +374,7 @@ impl Monitor {
             let age = chunk.captured_at.elapsed().as_secs_f64()
                 + chunk.samples.len() as f64 / f64::from(TARGET_RATE);
             let frames = (self.delay - age - self.device_latency().as_secs_f64()) * rate
-                - self.output_delay() as f64;
+                - self.output_delay_frames() as f64;
             let frames = if frames < 0.0 {
                 self.late = Some(Duration::from_secs_f64(-frames / rate));
                 0
@@ -448,9 +448,14 @@ impl Monitor {
         Ok(())
     }
 
-    /// The delay the monitor's resampler adds, in output frames (rubato's `output_delay()`; 0 at
+    /// The delay the monitor's resampler adds, in seconds (rubato's `output_delay()`; 0 at
     /// 16 kHz). It is taken out of the pre-fill, so it is part of D, not on top of it.
-    pub fn output_delay(&self) -> usize {
+    pub fn output_delay(&self) -> f64 {
+        self.output_delay_frames() as f64 / f64::from(self.info.rate)
+    }
+
+    /// [`output_delay`](Self::output_delay) in output frames (at the device's rate).
+    pub fn output_delay_frames(&self) -> usize {
         self.upsampler.as_ref().map_or(0, |u| u.delay)
     }
 

@@ -71,7 +71,8 @@ fn captures_a_file_through_an_alsa_pcm() {
     })
     .expect("open the ALSA PCM");
     assert_eq!(input.info().rate, 16_000);
-    assert_eq!(input.output_delay(), 160);
+    assert_eq!(input.output_delay_samples(), 160);
+    assert_eq!(input.output_delay(), 0.01);
     let mut got = Vec::new();
     let deadline = Instant::now() + Duration::from_secs(10);
     while got.len() < want.len() {

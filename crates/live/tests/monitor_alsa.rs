@@ -152,7 +152,7 @@ fn the_monitor_plays_the_input_delayed_by_d_through_an_alsa_pcm() {
     .expect("open the ALSA playback PCM");
     assert_eq!(monitor.info().rate, RATE);
     // rubato's delay for 10 ms chunks, 16 → 48 kHz: half an output chunk.
-    assert_eq!(monitor.output_delay(), 240);
+    assert_eq!(monitor.output_delay_frames(), 240);
     // Let the stream settle (the FIFO fills with silence), as a microphone would be opened first.
     std::thread::sleep(Duration::from_millis(200));
 

@@ -60,7 +60,7 @@ fn two_seconds_take_two_seconds_and_match_the_file() {
     let path = temp_wav("two.wav", 16_000, 1, 2.0);
     let start = Instant::now();
     let mut input = LiveInput::from_file_paced(&path).expect("open");
-    assert_eq!(input.output_delay(), 160);
+    assert_eq!(input.output_delay_samples(), 160);
     let chunks = collect(&mut input);
     let took = start.elapsed();
     assert!(took >= Duration::from_secs(2), "took {took:?}");
@@ -82,7 +82,7 @@ fn resampled_stereo_matches_the_batch_reader() {
     let mut input = LiveInput::from_file_paced_with(&path, Some(256), 50).expect("open");
     assert_eq!(input.info().chunk_frames, 480);
     // 10 ms chunk + 5 ms filter delay.
-    assert_eq!(input.output_delay(), 160 + 80);
+    assert_eq!(input.output_delay_samples(), 160 + 80);
     let got = contiguous(&collect(&mut input));
     // The batch reader uses a longer filter; the same 10 ms resampler over the whole file
     // must give the same samples.

@@ -312,8 +312,8 @@ pub struct LiveStats {
 pub struct MonitorReport {
     /// The output device.
     pub info: OutputInfo,
-    /// The delay its resampler adds, in output frames (inside D).
-    pub output_delay: usize,
+    /// The delay its resampler adds, in seconds (inside D).
+    pub output_delay: f64,
     /// The device's own latency as cpal reported it when the session started.
     pub device_latency: Duration,
 }
@@ -327,7 +327,7 @@ enum Event {
 /// What the session thread reports once its input is open.
 struct Ready {
     info: InputInfo,
-    capture_delay: usize,
+    capture_delay: f64,
     monitor: Option<MonitorReport>,
     pusher: Option<Pusher>,
 }
@@ -341,7 +341,7 @@ pub struct Session {
     delay: f64,
     fps: f64,
     info: InputInfo,
-    capture_delay: usize,
+    capture_delay: f64,
     monitor: Option<MonitorReport>,
     recognizer: String,
     lookahead: f64,
@@ -517,9 +517,9 @@ impl Session {
         self.delay
     }
 
-    /// What the capture path adds before audio reaches the recogniser, in 16 kHz samples
-    /// (one capture chunk plus the resampler's delay).
-    pub fn capture_delay(&self) -> usize {
+    /// What the capture path adds before audio reaches the recogniser, in seconds (one capture
+    /// chunk plus the resampler's delay).
+    pub fn capture_delay(&self) -> f64 {
         self.capture_delay
     }
 

@@ -81,7 +81,7 @@ fn bench(c: &mut Criterion) {
     );
     println!(
         "memory: the streaming engine holds at most {} phones; batch output is {} B per frame + {} B per phone ({:.0} B per phone at 30 fps)",
-        Engine::LOOKAHEAD + 1,
+        Engine::LOOKAHEAD_PHONES + 1,
         std::mem::size_of::<Frame>(),
         std::mem::size_of::<PhoneRecord>(),
         (anim.frames.len() * std::mem::size_of::<Frame>()

@@ -19,7 +19,7 @@
 //!    with the eyes and emotion overlays (6.3, 7).
 //!
 //! So a phone is emitted when the second phone after it arrives: the engine needs
-//! [`Engine::LOOKAHEAD`] = 2 phones of lookahead, and holds at most three phones at a time.
+//! [`Engine::LOOKAHEAD_PHONES`] = 2 phones of lookahead, and holds at most three phones at a time.
 
 use std::collections::VecDeque;
 
@@ -174,7 +174,7 @@ pub struct Engine {
 
 impl Engine {
     /// How many phones after a phone the engine must see before it emits that phone's frames.
-    pub const LOOKAHEAD: usize = 2;
+    pub const LOOKAHEAD_PHONES: usize = 2;
 
     /// A new engine.
     pub fn new(config: Config) -> Result<Engine, Error> {
@@ -183,7 +183,7 @@ impl Engine {
         Ok(Engine {
             config,
             timing,
-            slots: VecDeque::with_capacity(Self::LOOKAHEAD + 2),
+            slots: VecDeque::with_capacity(Self::LOOKAHEAD_PHONES + 2),
             words: VecDeque::with_capacity(8),
             word_cursor: 0,
             words_pushed: 0,
@@ -203,9 +203,9 @@ impl Engine {
         &self.config
     }
 
-    /// How many phones of lookahead the engine needs ([`Engine::LOOKAHEAD`]).
-    pub fn lookahead(&self) -> usize {
-        Self::LOOKAHEAD
+    /// How many phones of lookahead the engine needs ([`Engine::LOOKAHEAD_PHONES`]).
+    pub fn lookahead_phones(&self) -> usize {
+        Self::LOOKAHEAD_PHONES
     }
 
     /// Frames emitted so far.

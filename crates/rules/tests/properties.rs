@@ -194,7 +194,7 @@ proptest! {
         let mut out = 0usize;
         for (k, cut) in phones.iter().enumerate() {
             engine.push_phone(*cut, &mut |e| if let Event::Phone(_) = e { out += 1 }).expect("push");
-            prop_assert!(out + Engine::LOOKAHEAD > k, "pushed {} emitted {}", k + 1, out);
+            prop_assert!(out + Engine::LOOKAHEAD_PHONES > k, "pushed {} emitted {}", k + 1, out);
         }
     }
 }

@@ -98,7 +98,7 @@
 //! use xsheet::{Phone, PhoneCut};
 //!
 //! let mut engine = Engine::new(Config::default())?;
-//! assert_eq!(engine.lookahead(), 2);
+//! assert_eq!(engine.lookahead_phones(), 2);
 //! let mut frames = 0;
 //! let mut sink = |e: Event| if let Event::Frame(_) = e { frames += 1 };
 //! engine.push_phone(PhoneCut::new(Phone::Pau, 0.0, 0.3), &mut sink)?;

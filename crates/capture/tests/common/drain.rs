@@ -27,7 +27,7 @@ pub fn drain(source: &mut WavSource, limit: u64) -> Result<u64, xsheet_core::Err
 /// The input frames one chunk takes: large for rates with no small common factor with 16 kHz,
 /// whose long FFTs take a while to plan (their reading is the same code as any rate's).
 pub fn input_chunk(source: &WavSource) -> u64 {
-    source.resampler_delay() as u64 * 2 * u64::from(source.info().sample_rate) / 16000
+    source.resampler_delay_samples() as u64 * 2 * u64::from(source.info().sample_rate) / 16000
 }
 
 /// Asserts that `e` names the input `name` and says something after it.
