@@ -11,21 +11,31 @@ use crate::source::AcousticSource;
 /// The model `acoustic` means when no name is given.
 pub const DEFAULT_MODEL: &str = "whisper-probe";
 
-/// The model for live delays up to [`SHORT_DELAY`]: frames settled sooner (a 40 ms hop), right
-/// more often there than [`DEFAULT_MODEL`]'s (timit-dev at D = 100 ms: keyframes 68.8% against
-/// 60.0%), less often at D = 150 ms (70.8% against 74.0%).
-pub const SHORT_DELAY_MODEL: &str = "whisper-probe-40";
+/// The model for live delays from [`SHORT_DELAY`] up to [`LONG_DELAY`]: the probe's 1.0 s window
+/// re-encoded every 40 ms instead of 80, so a frame settles at most 92.4 ms after its centre
+/// (timit-dev, keyframes: 70.8% at D = 100 ms against the probe's 60.0%; 72.8% at 120 ms against
+/// 67.4%; 73.0% at 150 ms against 74.0%).
+pub const SHORT_DELAY_MODEL: &str = "whisper-probe-h40";
 
-/// The longest live delay, in seconds, for which [`model_for_delay`] picks [`SHORT_DELAY_MODEL`].
-pub const SHORT_DELAY: f64 = 0.1;
+/// The shortest live delay, in seconds, for which an acoustic model beats PocketSphinx's
+/// allphone search (timit-dev, keyframes: at 80 ms 61.7% against 61.5%; at 70 ms 57.9% against
+/// 60.1%; at 50 ms 45.2% against 49.9%).
+pub const SHORT_DELAY: f64 = 0.08;
 
-/// The model a live session at delay `delay` (seconds) should run, by the timit-dev figures
-/// above: [`SHORT_DELAY_MODEL`] up to [`SHORT_DELAY`], [`DEFAULT_MODEL`] beyond.
-pub fn model_for_delay(delay: f64) -> &'static str {
-    if delay <= SHORT_DELAY + 1e-9 {
-        SHORT_DELAY_MODEL
+/// The delay, in seconds, from which [`DEFAULT_MODEL`] is right more often than
+/// [`SHORT_DELAY_MODEL`] (between 130 ms, 70.9% against 72.9%, and 150 ms).
+pub const LONG_DELAY: f64 = 0.14;
+
+/// The acoustic model a live session at delay `delay` (seconds) should run, by the timit-dev
+/// figures above: none below [`SHORT_DELAY`] (allphone is right more often there),
+/// [`SHORT_DELAY_MODEL`] up to [`LONG_DELAY`], [`DEFAULT_MODEL`] from there.
+pub fn model_for_delay(delay: f64) -> Option<&'static str> {
+    if delay + 1e-9 < SHORT_DELAY {
+        None
+    } else if delay + 1e-9 < LONG_DELAY {
+        Some(SHORT_DELAY_MODEL)
     } else {
-        DEFAULT_MODEL
+        Some(DEFAULT_MODEL)
     }
 }
 

@@ -32,7 +32,7 @@ pub use decoder::{Decoder, DecoderConfig};
 pub use error::Error;
 pub use find::{
     find_model, is_acoustic, model_dirs, model_for_delay, model_names, source_by_name, Spec,
-    DEFAULT_MODEL, SHORT_DELAY, SHORT_DELAY_MODEL,
+    DEFAULT_MODEL, LONG_DELAY, SHORT_DELAY, SHORT_DELAY_MODEL,
 };
 pub use frontend::FrontEnd;
 pub use network::{Input, Network, WhisperFront};

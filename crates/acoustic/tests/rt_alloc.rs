@@ -55,7 +55,7 @@ fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {
 
 /// The shipped models over Whisper's encoder (its matrix products, attention, log-mel): a 1.0 s
 /// window every 80 ms, and a 640 ms one every 40 ms.
-const WHISPER_PROBES: [&str; 2] = ["whisper-probe", "whisper-probe-40"];
+const WHISPER_PROBES: [&str; 3] = ["whisper-probe", "whisper-probe-40", "whisper-probe-h40"];
 
 #[test]
 fn the_counter_counts() {

@@ -75,9 +75,9 @@ pub struct LiveArgs {
     /// kept in memory until then.
     #[arg(long, value_name = "FILE.json")]
     pub cuts: Option<PathBuf>,
-    /// The streaming recogniser: auto (the acoustic model for the delay: whisper-probe-40 up to
-    /// 100 ms, whisper-probe beyond; pocketsphinx-allphone, with a notice, where it cannot be
-    /// loaded), pocketsphinx-allphone, acoustic (the default model of models/acoustic/) or
+    /// The streaming recogniser: auto (the one right most often at the delay: allphone below
+    /// 80 ms, whisper-probe-h40 up to 140 ms, whisper-probe beyond; allphone, with a notice, where
+    /// the acoustic model cannot be loaded), pocketsphinx-allphone, acoustic (the default model of models/acoustic/) or
     /// acoustic:NAME, with any decoder settings (acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
     #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::AUTO)]
     pub recognizer: String,
@@ -279,9 +279,9 @@ pub struct BenchLatencyArgs {
     /// Use only the first N files.
     #[arg(long)]
     pub limit: Option<usize>,
-    /// The streaming recogniser: auto (the acoustic model for the delay: whisper-probe-40 up to
-    /// 100 ms, whisper-probe beyond; pocketsphinx-allphone, with a notice, where it cannot be
-    /// loaded), pocketsphinx-allphone, acoustic (the default model of models/acoustic/) or
+    /// The streaming recogniser: auto (the one right most often at the delay: allphone below
+    /// 80 ms, whisper-probe-h40 up to 140 ms, whisper-probe beyond; allphone, with a notice, where
+    /// the acoustic model cannot be loaded), pocketsphinx-allphone, acoustic (the default model of models/acoustic/) or
     /// acoustic:NAME, with any decoder settings (acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
     #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::AUTO)]
     pub recognizer: String,

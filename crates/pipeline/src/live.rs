@@ -97,10 +97,11 @@ pub enum LiveSource {
 
 /// The streaming recogniser of a session.
 pub enum LiveRecognizer {
-    /// By name: [`AUTO`] (the default), the acoustic model for the session's delay
-    /// ([`xsheet_acoustic::model_for_delay`]: `whisper-probe-40` up to 100 ms, `whisper-probe`
-    /// beyond), or allphone, said in a notice, where it cannot be loaded (the Whisper model not
-    /// installed); `pocketsphinx-allphone` (or `allphone`), PocketSphinx's allphone search;
+    /// By name: [`AUTO`] (the default), the recogniser right most often at the session's delay
+    /// ([`xsheet_acoustic::model_for_delay`]: PocketSphinx's allphone below 80 ms,
+    /// `whisper-probe-h40` from 80 to 140 ms, `whisper-probe` from 140 ms), and allphone, said
+    /// in a notice, where the acoustic model cannot be loaded (the Whisper model not installed);
+    /// `pocketsphinx-allphone` (or `allphone`), PocketSphinx's allphone search;
     /// `acoustic` or `acoustic:NAME` (with decoder settings, `acoustic:NAME,lag=6`), the
     /// acoustic model of `models/acoustic/` ([`xsheet_acoustic::Spec`]).
     Named(String),
@@ -145,7 +146,10 @@ impl LiveRecognizer {
         };
         match name.as_str() {
             AUTO => {
-                let model = xsheet_acoustic::model_for_delay(delay);
+                let Some(model) = xsheet_acoustic::model_for_delay(delay) else {
+                    // Below SHORT_DELAY allphone is right more often than any acoustic model.
+                    return allphone();
+                };
                 match xsheet_acoustic::source_by_name(&format!("acoustic:{model}")) {
                     Ok(s) => Ok(Box::new(s)),
                     Err(e) => {

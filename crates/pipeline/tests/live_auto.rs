@@ -29,9 +29,14 @@ fn default_at(delay: f64) -> (String, Vec<String>) {
 fn the_default_is_the_acoustic_model_for_the_delay_or_allphone_said() {
     // One test: the environment variable below is the process's.
     let mut installed = true;
+    // Below 80 ms allphone is chosen, not fallen back to: no notice.
+    let (name, notices) = default_at(0.05);
+    assert_eq!(name, ALLPHONE);
+    assert!(notices.is_empty(), "{notices:?}");
     for (delay, model) in [
-        (0.05, "whisper-probe-40"),
-        (0.1, "whisper-probe-40"),
+        (0.08, "whisper-probe-h40"),
+        (0.1, "whisper-probe-h40"),
+        (0.13, "whisper-probe-h40"),
         (0.15, "whisper-probe"),
         (0.4, "whisper-probe"),
     ] {
