@@ -25,6 +25,10 @@
 //!   Policy that allows no inline script.
 //! - A malformed frame on the socket (not JSON, binary, too big, a join that is not one) gets an
 //!   error and closes that connection only.
+//! - At most [`Limits::connections`] connections are open at once (a connection past it gets
+//!   `503` and is closed), and a WebSocket that sends no join within [`Limits::join_wait`] is
+//!   closed. Every answer carries `X-Content-Type-Options: nosniff`, `Referrer-Policy:
+//!   no-referrer` and the policy ([`xsheet_view::http`], the live view's bootstrap too).
 //! - Request bodies are limited: a `Content-Length` over the limit is refused before the body is
 //!   read.
 //!
@@ -76,6 +80,13 @@ pub struct Limits {
     /// Messages (batches of frames) waiting to be sent to one page; a page that falls this far
     /// behind is disconnected with an error rather than silently losing frames.
     pub outbox: usize,
+    /// Connections open at once, server-wide: HTTP connections and WebSockets, joined or not
+    /// ([`xsheet_view::http::Listen::max_connections`]); past it, a connection is refused with
+    /// `503` and closed.
+    pub connections: usize,
+    /// How long a new WebSocket may take to send its join; past it, it gets a `timeout` error
+    /// and is closed.
+    pub join_wait: Duration,
 }
 
 impl Default for Limits {
@@ -92,6 +103,8 @@ impl Default for Limits {
             history: 50,
             queue: 64,
             outbox: 256,
+            connections: xsheet_view::http::MAX_CONNECTIONS,
+            join_wait: Duration::from_secs(5),
         }
     }
 }
@@ -153,7 +166,7 @@ impl Default for ChatConfig {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ChatError {
-    /// A setting is wrong (a remote address without `allow_remote`, no avatar, no voice).
+    /// A setting is wrong (no avatar, no voice, the rules' settings).
     #[error("chat: {0}")]
     Config(String),
     /// An avatar did not load.
@@ -167,6 +180,10 @@ pub enum ChatError {
     /// The socket or the runtime.
     #[error("chat: {0}")]
     Io(#[from] std::io::Error),
+    /// The server did not start: a remote address without `allow_remote`, the socket, the
+    /// runtime or its thread.
+    #[error("chat: {0}")]
+    Serve(#[from] xsheet_view::http::ServeError),
     /// The random source failed.
     #[error("chat: no random numbers from the operating system: {0}")]
     Random(String),

@@ -4,13 +4,12 @@ use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use axum::body::{Body, Bytes};
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{DefaultBodyLimit, Path, State};
-use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::Router;
@@ -27,12 +26,6 @@ use crate::{ChatConfig, ChatError, Limits};
 
 const PAGE: &str = include_str!("page.html");
 const CHAT_JS: &str = include_str!("chat.js");
-
-/// The page's security policy: scripts from this server only (none inline), pictures and the
-/// speech from here or from data: URLs, and the WebSocket back to here.
-const CSP: &str = "default-src 'none'; script-src 'self'; style-src 'self' 'unsafe-inline'; \
-    img-src 'self'; media-src 'self' data: blob:; connect-src 'self'; base-uri 'none'; \
-    form-action 'none'; frame-ancestors 'none'";
 
 /// One avatar as the pages load it.
 #[derive(Debug)]
@@ -256,21 +249,20 @@ fn shown(s: &str) -> String {
 /// its threads.
 #[derive(Debug)]
 pub struct ChatServer {
-    addr: SocketAddr,
+    /// Stopped first (its thread holds the routes' hub), then the hub and its speech workers.
+    server: xsheet_view::http::Server,
     hub: Arc<Hub>,
-    stop: Option<watch::Sender<bool>>,
-    thread: Option<JoinHandle<()>>,
 }
 
 impl ChatServer {
     /// The address the server listens on.
     pub fn addr(&self) -> SocketAddr {
-        self.addr
+        self.server.addr()
     }
 
     /// The page's address, `http://ADDR/`.
     pub fn url(&self) -> String {
-        format!("http://{}/", self.addr)
+        self.server.url()
     }
 
     /// Makes a room and returns its token (32 hex digits).
@@ -281,7 +273,7 @@ impl ChatServer {
     /// The address that opens a room's page with its token filled in. The token is in the
     /// fragment (after `#`), which browsers never send to a server or in a `Referer`.
     pub fn join_url(&self, room: &str, token: &str) -> String {
-        format!("http://{}/#room={room}&token={token}", self.addr)
+        format!("{}#room={room}&token={token}", self.server.url())
     }
 
     /// Waits until every speech worker has loaded its engines (each says a word at start, so
@@ -294,6 +286,12 @@ impl ChatServer {
     /// The counters.
     pub fn stats(&self) -> Stats {
         self.hub.stats()
+    }
+
+    /// The connections open now, HTTP and WebSocket, joined or not ([`Limits::connections`]
+    /// at most).
+    pub fn connections(&self) -> usize {
+        self.server.connections()
     }
 
     /// The voices on offer, as `engine/voice`.
@@ -324,37 +322,27 @@ impl ChatServer {
     }
 
     /// Stops the server and waits for its threads.
-    pub fn stop(mut self) {
-        self.shutdown();
-    }
-
-    fn shutdown(&mut self) {
-        if let Some(stop) = self.stop.take() {
-            let _ = stop.send(true);
-        }
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-}
-
-impl Drop for ChatServer {
-    fn drop(&mut self) {
-        self.shutdown();
+    pub fn stop(self) {
+        self.server.stop();
     }
 }
 
 /// Starts the chat server on its own thread and returns once it listens.
 ///
 /// The bind address must be loopback unless `allow_remote` is set; with it, a warning is printed
-/// on stderr. The avatars are loaded and the engines' voices listed before it listens.
+/// on stderr. The avatars are loaded and the engines' voices listed before it listens. It is
+/// started by [`xsheet_view::http::start`], as the live view is: the same security headers on
+/// every answer, and at most [`Limits::connections`] connections open at once.
 pub fn serve(config: ChatConfig) -> Result<ChatServer, ChatError> {
-    if !config.bind.ip().is_loopback() && !config.allow_remote {
-        return Err(ChatError::Config(format!(
-            "refusing to listen on {} (not loopback) without allow_remote",
-            config.bind
-        )));
-    }
+    let listen = xsheet_view::http::Listen {
+        bind: config.bind,
+        allow_remote: config.allow_remote,
+        max_connections: config.limits.connections,
+        risk: ": anyone with a room's token can enter it, and the traffic is not encrypted \
+               (put it behind TLS)",
+        ..xsheet_view::http::Listen::new("xsheet-chat", "the chat")
+    };
+    listen.check()?;
     config
         .rules
         .validate()
@@ -429,16 +417,7 @@ pub fn serve(config: ChatConfig) -> Result<ChatServer, ChatError> {
     })
     .to_string();
 
-    let listener = std::net::TcpListener::bind(config.bind)?;
-    listener.set_nonblocking(true)?;
-    let addr = listener.local_addr()?;
-    if !addr.ip().is_loopback() {
-        eprintln!(
-            "warning: the chat listens on {addr}, reachable from other machines: anyone with a \
-             room's token can enter it, and the traffic is not encrypted (put it behind TLS)"
-        );
-    }
-    let (stop_tx, stop_rx) = watch::channel(false);
+    let (stop, stopping) = watch::channel(false);
     let hub = Arc::new(Hub {
         start: Instant::now(),
         limits: config.limits.clone(),
@@ -459,93 +438,40 @@ pub fn serve(config: ChatConfig) -> Result<ChatServer, ChatError> {
             warm,
         ),
         counters: Counters::default(),
-        stop: stop_rx.clone(),
+        stop: stopping,
     });
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .thread_name("xsheet-chat")
-        .enable_all()
-        .build()?;
-    let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), std::io::Error>>();
-    let app = hub.clone();
     let upload_limit = config.limits.upload_bytes;
-    let thread = std::thread::Builder::new()
-        .name("xsheet-chat".into())
-        .spawn(move || {
-            runtime.block_on(async move {
-                let listener = match tokio::net::TcpListener::from_std(listener) {
-                    Ok(l) => {
-                        let _ = ready_tx.send(Ok(()));
-                        l
-                    }
-                    Err(e) => {
-                        let _ = ready_tx.send(Err(e));
-                        return;
-                    }
-                };
-                if app.idle {
-                    tokio::spawn(idle_loop(app.clone()));
-                }
-                let mut stop_rx = stop_rx;
-                let router = Router::new()
-                    .route("/", get(page))
-                    .route("/chat.js", get(chat_js))
-                    .route("/draw.js", get(draw_js))
-                    .route("/api/lists", get(lists_route))
-                    .route("/api/rooms", post(create_room))
-                    .route("/api/voice", post(voice))
-                    .route("/avatars/{name}/avatar.json", get(avatar_json))
-                    .route("/avatars/{name}/{dir}/{file}", get(avatar_file))
-                    .route("/ws", get(ws))
-                    .layer(DefaultBodyLimit::max(upload_limit))
-                    .with_state(app);
-                let _ = axum::serve(listener, router)
-                    .with_graceful_shutdown(async move {
-                        let _ = stop_rx.wait_for(|stop| *stop).await;
-                    })
-                    .await;
-            });
-        })?;
-    match ready_rx.recv() {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(ChatError::Io(e)),
-        Err(_) => return Err(ChatError::Config("the server thread did not start".into())),
+    let router = Router::new()
+        .route("/", get(page))
+        .route("/chat.js", get(chat_js))
+        .route("/draw.js", get(draw_js))
+        .route("/api/lists", get(lists_route))
+        .route("/api/rooms", post(create_room))
+        .route("/api/voice", post(voice))
+        .route("/avatars/{name}/avatar.json", get(avatar_json))
+        .route("/avatars/{name}/{dir}/{file}", get(avatar_file))
+        .route("/ws", get(ws))
+        .layer(DefaultBodyLimit::max(upload_limit))
+        .with_state(hub.clone());
+    let mut tasks: Vec<xsheet_view::http::Task> = Vec::new();
+    if hub.idle {
+        tasks.push(Box::pin(idle_loop(hub.clone())));
     }
-    Ok(ChatServer {
-        addr,
-        hub,
-        stop: Some(stop_tx),
-        thread: Some(thread),
-    })
-}
-
-/// A response with the headers every answer carries.
-fn with_headers(mut r: Response) -> Response {
-    let h = r.headers_mut();
-    h.insert(
-        header::X_CONTENT_TYPE_OPTIONS,
-        HeaderValue::from_static("nosniff"),
-    );
-    h.insert(
-        header::REFERRER_POLICY,
-        HeaderValue::from_static("no-referrer"),
-    );
-    r
+    let server = xsheet_view::http::start(&listen, stop, router, tasks)?;
+    Ok(ChatServer { server, hub })
 }
 
 fn text(content_type: &'static str, body: &'static str) -> Response {
-    with_headers(([(header::CONTENT_TYPE, content_type)], body).into_response())
+    ([(header::CONTENT_TYPE, content_type)], body).into_response()
 }
 
 fn json_response(status: StatusCode, body: Value) -> Response {
-    with_headers(
-        (
-            status,
-            [(header::CONTENT_TYPE, "application/json")],
-            body.to_string(),
-        )
-            .into_response(),
+    (
+        status,
+        [(header::CONTENT_TYPE, "application/json")],
+        body.to_string(),
     )
+        .into_response()
 }
 
 fn http_error(hub: &Hub, status: StatusCode, message: impl Into<String>) -> Response {
@@ -554,12 +480,7 @@ fn http_error(hub: &Hub, status: StatusCode, message: impl Into<String>) -> Resp
 }
 
 async fn page() -> Response {
-    let mut r = text("text/html; charset=utf-8", PAGE);
-    r.headers_mut().insert(
-        header::CONTENT_SECURITY_POLICY,
-        HeaderValue::from_static(CSP),
-    );
-    r
+    text("text/html; charset=utf-8", PAGE)
 }
 
 async fn chat_js() -> Response {
@@ -571,20 +492,16 @@ async fn draw_js() -> Response {
 }
 
 async fn lists_route(State(hub): State<Arc<Hub>>) -> Response {
-    with_headers(
-        (
-            [(header::CONTENT_TYPE, "application/json")],
-            hub.lists.clone(),
-        )
-            .into_response(),
+    (
+        [(header::CONTENT_TYPE, "application/json")],
+        hub.lists.clone(),
     )
+        .into_response()
 }
 
 async fn avatar_json(State(hub): State<Arc<Hub>>, Path(name): Path<String>) -> Response {
     match hub.avatars.get(&name) {
-        Some(a) => with_headers(
-            ([(header::CONTENT_TYPE, "application/json")], a.info.clone()).into_response(),
-        ),
+        Some(a) => ([(header::CONTENT_TYPE, "application/json")], a.info.clone()).into_response(),
         None => http_error(&hub, StatusCode::NOT_FOUND, "no such avatar"),
     }
 }
@@ -599,16 +516,7 @@ async fn avatar_file(
         .get(&name)
         .and_then(|a| a.files.get(&format!("{dir}/{file}")))
     {
-        Some(bytes) => with_headers(
-            (
-                [
-                    (header::CONTENT_TYPE, "image/png"),
-                    (header::CACHE_CONTROL, "max-age=3600"),
-                ],
-                bytes.clone(),
-            )
-                .into_response(),
-        ),
+        Some(bytes) => xsheet_view::http::png(bytes.clone()),
         None => http_error(&hub, StatusCode::NOT_FOUND, "no such picture"),
     }
 }
@@ -1302,7 +1210,8 @@ async fn answer(hub: &Hub, socket: &mut WebSocket, r: Refusal) -> bool {
 
 /// One page's WebSocket: the join, then messages both ways until either side closes.
 async fn session(hub: Arc<Hub>, mut socket: WebSocket) {
-    let first = tokio::time::timeout(Duration::from_secs(20), socket.recv()).await;
+    let wait = hub.limits.join_wait;
+    let first = tokio::time::timeout(wait, socket.recv()).await;
     let joined = match first {
         Ok(Some(Ok(Message::Text(t)))) => match serde_json::from_str::<Value>(t.as_str()) {
             Ok(v) if v["type"] == "join" => join(&hub, &v),
@@ -1315,7 +1224,10 @@ async fn session(hub: Arc<Hub>, mut socket: WebSocket) {
         )),
         Ok(Some(Err(e))) => Err(fatal("bad_frame", format!("broken frame: {e}"))),
         Ok(_) => return,
-        Err(_) => Err(fatal("timeout", "no join within 20 s")),
+        Err(_) => Err(fatal(
+            "timeout",
+            format!("no join within {} s", wait.as_secs_f64()),
+        )),
     };
     let (room, pid, mut rx) = match joined {
         Ok(j) => j,

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use serde_json::{json, Value};
 use xsheet_chat::{serve, ChatConfig};
 use xsheet_render::{DrawOptions, Drawer};
-use xsheet_view::devtools::{base64, find_chromium, max_diff, Browser, Cdp};
+use xsheet_test_support::devtools::{base64, find_chromium, max_diff, Browser, Cdp};
 
 fn wait_for(cdp: &mut Cdp, what: &str, expression: &str, secs: u64) -> Value {
     let deadline = Instant::now() + Duration::from_secs(secs);

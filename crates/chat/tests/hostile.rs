@@ -8,9 +8,9 @@ mod common;
 
 use std::io::Write;
 use std::net::TcpStream;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-use common::{espeak_or_skip, http, Client};
+use common::{espeak_or_skip, http, raw_http, Client};
 use serde_json::{json, Value};
 use tungstenite::Message;
 use xsheet_chat::{serve, ChatConfig, Limits};
@@ -291,4 +291,86 @@ fn hostile_input_gets_its_error_and_the_server_goes_on() {
     let stats = server.stats();
     println!("good participant got messages {ids:?}; server {stats:?}");
     assert!(stats.errors >= 20, "{stats:?}");
+}
+
+/// Waits until the server holds `n` connections open (a closed one frees its place a moment
+/// after the client sees it close).
+fn wait_until_open(server: &xsheet_chat::ChatServer, n: usize) {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while server.connections() != n {
+        assert!(Instant::now() < deadline, "{} open", server.connections());
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+#[test]
+fn connections_past_the_cap_are_refused_and_a_socket_that_never_joins_is_closed() {
+    if !espeak_or_skip() {
+        return;
+    }
+    let limits = Limits {
+        connections: 3,
+        ..Limits::default()
+    };
+    assert_eq!(limits.join_wait, Duration::from_secs(5), "the default wait");
+    let server = serve(ChatConfig {
+        limits,
+        idle: false,
+        ..ChatConfig::default()
+    })
+    .expect("serve");
+    let addr = server.addr();
+    let token = server.create_room("lobby").expect("room");
+    // Every answer carries the same headers: the page, its scripts, the API, a 404.
+    for path in [
+        "/",
+        "/chat.js",
+        "/draw.js",
+        "/api/lists",
+        "/avatars/nobody/avatar.json",
+    ] {
+        let (text, _) = raw_http(addr, &format!("GET {path} HTTP/1.1"), b"");
+        let head = text.split_once("\r\n\r\n").map_or("", |(h, _)| h);
+        let head = head.to_ascii_lowercase();
+        for want in [
+            "x-content-type-options: nosniff",
+            "referrer-policy: no-referrer",
+            "content-security-policy: default-src 'none'; script-src 'self';",
+        ] {
+            assert!(head.contains(want), "{path} lacks {want}: {head}");
+        }
+    }
+    // Three sockets that never join hold the cap.
+    wait_until_open(&server, 0);
+    let opened = Instant::now();
+    let mut silent: Vec<Client> = (0..3).map(|_| Client::connect(addr)).collect();
+    // Past it: a page gets 503 (or only the close), a WebSocket no handshake.
+    for _ in 0..3 {
+        let (code, body, _) = http(addr, "GET / HTTP/1.1", b"");
+        assert!(code == 503 || code == 0, "{code} {body}");
+    }
+    assert!(
+        tungstenite::connect(format!("ws://{addr}/ws").as_str()).is_err(),
+        "a WebSocket past the cap"
+    );
+    // After the join wait, each silent socket gets its error and is closed.
+    for c in &mut silent {
+        let e = c.next_not_frame().expect("an error");
+        assert_eq!(error_code(&e), "timeout", "{e}");
+        assert!(c.closed_within(5));
+    }
+    let waited = opened.elapsed();
+    println!("sockets that never joined were closed after {waited:?}");
+    assert!(
+        waited >= Duration::from_millis(4900) && waited < Duration::from_secs(15),
+        "{waited:?}"
+    );
+    // Their places free, a participant who behaves joins and is heard.
+    wait_until_open(&server, 0);
+    let (mut good, welcome) =
+        Client::join(addr, "lobby", &token, "Good", "default", "espeak/en-us");
+    assert_eq!(welcome["type"], "welcome", "{welcome}");
+    good.send(json!({ "type": "say", "text": "Still here." }));
+    let m = good.wait_for("message", 60);
+    assert_eq!(m["text"], "Still here.", "{m}");
 }

@@ -50,6 +50,9 @@ pub struct ChatArgs {
     /// Messages a room keeps for late joiners.
     #[arg(long, default_value_t = Limits::default().history)]
     pub history: usize,
+    /// Connections open at once (pages and their WebSockets); past it, a connection is refused.
+    #[arg(long, default_value_t = Limits::default().connections)]
+    pub max_connections: usize,
 }
 
 /// Runs `xsheet chat` until it is interrupted.
@@ -74,6 +77,7 @@ pub fn chat(args: ChatArgs) -> Result<()> {
         rooms: args.max_rooms,
         upload_seconds: args.max_seconds,
         history: args.history,
+        connections: args.max_connections,
         ..Limits::default()
     };
     let server = xsheet_chat::serve(ChatConfig {

@@ -1,8 +1,9 @@
 //! The live view: a small HTTP server that shows an avatar in a browser page, frame by frame, as
 //! the frames are pushed to it.
 //!
-//! [`serve`] starts an axum server on a tokio runtime of its own thread, so callers stay
-//! synchronous. It serves the page (`/`), the avatar's description (`/avatar.json`), every
+//! [`serve`] starts an axum server on a tokio runtime of its own thread ([`http::start`], the
+//! bootstrap the chat uses too), so callers stay synchronous. It serves the page (`/` and its
+//! script `/view.js`), the avatar's description (`/avatar.json`), every
 //! picture of the avatar (`/key/{k}.png`, `/strip/{a}-{b}.png`, `/eyes/{pose}.png`, encoded
 //! once from the loaded [`Avatar`]) and a WebSocket (`/ws`) that pushes one JSON message per
 //! frame to every connected page. Frames come in through a [`FrameSender`]
@@ -56,7 +57,6 @@ use std::collections::HashMap;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::sync::atomic::{AtomicI64, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
@@ -72,10 +72,13 @@ use xsheet_core::{Animation, Error, Frame, Key, Location, STRIP_LEN};
 use xsheet_render::Drawer;
 pub use xsheet_render::{DrawOptions, Idle, IdleKind};
 
-pub mod devtools;
+pub mod http;
 
 /// The page, embedded.
 const PAGE: &str = include_str!("page.html");
+
+/// The page's own script (`/view.js`): a file, not inline, for the Content Security Policy.
+const VIEW_JS: &str = include_str!("view.js");
 
 /// The drawing code of the page (`/draw.js`): an avatar's pictures loaded from a server, and
 /// frame messages drawn on a canvas as [`Drawer::draw`] draws them. The chat's page uses it too.
@@ -100,11 +103,15 @@ pub struct ViewConfig {
     /// How frames are drawn: the same options as the offline renderer (idle motions on or off,
     /// how far a shrug lifts the head).
     pub draw: DrawOptions,
+    /// Connections held open at once (pages, their picture loads and WebSockets); past it, a
+    /// connection is refused with `503` ([`http::Listen::max_connections`]).
+    pub max_connections: usize,
 }
 
 impl ViewConfig {
     /// The defaults for an avatar at `fps`: 127.0.0.1 on a free port, a queue of 256 frames, no
-    /// delay D stated, idle motions as the offline renderer draws them by default.
+    /// delay D stated, idle motions as the offline renderer draws them by default, at most
+    /// [`http::MAX_CONNECTIONS`] connections.
     pub fn new(avatar: Arc<Avatar>, fps: f64) -> ViewConfig {
         ViewConfig {
             avatar,
@@ -114,6 +121,7 @@ impl ViewConfig {
             queue: 256,
             delay: None,
             draw: DrawOptions::default(),
+            max_connections: http::MAX_CONNECTIONS,
         }
     }
 
@@ -289,21 +297,19 @@ fn hello_message(now: Duration, fps: f64, delay: Option<Duration>) -> String {
 /// A running view server. Dropping it stops the server and waits for its thread.
 #[derive(Debug)]
 pub struct ViewServer {
-    addr: SocketAddr,
+    server: http::Server,
     shared: Arc<Shared>,
-    stop: Option<watch::Sender<bool>>,
-    thread: Option<JoinHandle<()>>,
 }
 
 impl ViewServer {
     /// The address the server listens on.
     pub fn addr(&self) -> SocketAddr {
-        self.addr
+        self.server.addr()
     }
 
     /// The page's address, `http://ADDR/`.
     pub fn url(&self) -> String {
-        format!("http://{}/", self.addr)
+        self.server.url()
     }
 
     /// A handle to push frames from any thread.
@@ -348,24 +354,15 @@ impl ViewServer {
         self.shared.clients.load(Ordering::SeqCst)
     }
 
+    /// The connections open now: pages' WebSockets and HTTP connections
+    /// ([`ViewConfig::max_connections`] at most).
+    pub fn connections(&self) -> usize {
+        self.server.connections()
+    }
+
     /// Stops the server and waits for its thread.
-    pub fn stop(mut self) {
-        self.shutdown();
-    }
-
-    fn shutdown(&mut self) {
-        if let Some(stop) = self.stop.take() {
-            let _ = stop.send(true);
-        }
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-}
-
-impl Drop for ViewServer {
-    fn drop(&mut self) {
-        self.shutdown();
+    pub fn stop(self) {
+        self.server.stop();
     }
 }
 
@@ -381,10 +378,14 @@ struct App {
     stop: watch::Receiver<bool>,
 }
 
-fn io(e: std::io::Error) -> Error {
-    Error::Io {
-        at: Location::default(),
-        source: e,
+/// A bootstrap error as the crate's error, its messages as before.
+fn serve_error(e: http::ServeError) -> Error {
+    match e {
+        http::ServeError::Io { source, .. } => Error::Io {
+            at: Location::default(),
+            source,
+        },
+        other => Error::Config(format!("view: {other}")),
     }
 }
 
@@ -438,7 +439,9 @@ pub fn encode_avatar(avatar: &Avatar) -> Result<HashMap<String, Vec<u8>>, Error>
 /// Starts the view server on its own thread and returns once it listens.
 ///
 /// The bind address must be loopback unless `allow_remote` is set; with it, a warning is printed
-/// on stderr (the view has no authentication).
+/// on stderr (the view has no authentication). Every answer carries the headers of
+/// [`http::security_headers`]; at most [`ViewConfig::max_connections`] connections are open at
+/// once.
 pub fn serve(config: ViewConfig) -> Result<ViewServer, Error> {
     if !(config.fps.is_finite() && config.fps > 0.0) {
         return Err(Error::Config(format!(
@@ -446,23 +449,17 @@ pub fn serve(config: ViewConfig) -> Result<ViewServer, Error> {
             config.fps
         )));
     }
-    if !config.bind.ip().is_loopback() && !config.allow_remote {
-        return Err(Error::Config(format!(
-            "view: refusing to listen on {} (not loopback) without allow_remote",
-            config.bind
-        )));
-    }
+    let listen = http::Listen {
+        bind: config.bind,
+        allow_remote: config.allow_remote,
+        max_connections: config.max_connections,
+        risk: ", with no authentication",
+        ..http::Listen::new("xsheet-view", "the live view")
+    };
+    listen.check().map_err(serve_error)?;
     let avatar = &config.avatar;
     let info = avatar_info(avatar, config.fps).to_string();
     let files = encode_avatar(avatar)?;
-    let listener = std::net::TcpListener::bind(config.bind).map_err(io)?;
-    listener.set_nonblocking(true).map_err(io)?;
-    let addr = listener.local_addr().map_err(io)?;
-    if !addr.ip().is_loopback() {
-        eprintln!(
-            "warning: the live view listens on {addr}, reachable from other machines, with no authentication"
-        );
-    }
     let (tx, _) = broadcast::channel(config.queue.max(1));
     let shared = Arc::new(Shared {
         start: Instant::now(),
@@ -476,78 +473,46 @@ pub fn serve(config: ViewConfig) -> Result<ViewServer, Error> {
         dropped: AtomicU64::new(0),
         clients: AtomicUsize::new(0),
     });
-    let (stop_tx, mut stop_rx) = watch::channel(false);
+    let (stop, stopping) = watch::channel(false);
     let app = Arc::new(App {
         shared: shared.clone(),
         info,
         files,
-        stop: stop_rx.clone(),
+        stop: stopping,
     });
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .thread_name("xsheet-view")
-        .enable_all()
-        .build()
-        .map_err(io)?;
-    let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), std::io::Error>>();
-    let thread = std::thread::Builder::new()
-        .name("xsheet-view".into())
-        .spawn(move || {
-            runtime.block_on(async move {
-                let listener = match tokio::net::TcpListener::from_std(listener) {
-                    Ok(l) => {
-                        let _ = ready_tx.send(Ok(()));
-                        l
-                    }
-                    Err(e) => {
-                        let _ = ready_tx.send(Err(e));
-                        return;
-                    }
-                };
-                let router = Router::new()
-                    .route("/", get(page))
-                    .route("/draw.js", get(draw_js))
-                    .route("/avatar.json", get(avatar_json))
-                    .route("/key/{file}", get(key_file))
-                    .route("/strip/{file}", get(strip_file))
-                    .route("/eyes/{file}", get(eyes_file))
-                    .route("/ws", get(ws))
-                    .with_state(app);
-                let _ = axum::serve(listener, router)
-                    .with_graceful_shutdown(async move {
-                        let _ = stop_rx.wait_for(|stop| *stop).await;
-                    })
-                    .await;
-            });
-        })
-        .map_err(io)?;
-    match ready_rx.recv() {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(io(e)),
-        Err(_) => {
-            return Err(Error::Config(
-                "view: the server thread did not start".into(),
-            ));
-        }
-    }
-    Ok(ViewServer {
-        addr,
-        shared,
-        stop: Some(stop_tx),
-        thread: Some(thread),
-    })
+    let router = Router::new()
+        .route("/", get(page))
+        .route("/view.js", get(view_js))
+        .route("/draw.js", get(draw_js))
+        .route("/avatar.json", get(avatar_json))
+        .route("/key/{file}", get(key_file))
+        .route("/strip/{file}", get(strip_file))
+        .route("/eyes/{file}", get(eyes_file))
+        .route("/ws", get(ws))
+        .with_state(app);
+    let server = http::start(&listen, stop, router, Vec::new()).map_err(serve_error)?;
+    Ok(ViewServer { server, shared })
 }
 
 async fn page() -> Html<&'static str> {
     Html(PAGE)
 }
 
-async fn draw_js() -> Response {
+/// A script, as `/view.js` and `/draw.js` serve it.
+fn script(text: &'static str) -> Response {
     (
         [(header::CONTENT_TYPE, "text/javascript; charset=utf-8")],
-        DRAW_JS,
+        text,
     )
         .into_response()
+}
+
+async fn view_js() -> Response {
+    script(VIEW_JS)
+}
+
+async fn draw_js() -> Response {
+    script(DRAW_JS)
 }
 
 async fn avatar_json(State(app): State<Arc<App>>) -> Response {
@@ -560,14 +525,7 @@ async fn avatar_json(State(app): State<Arc<App>>) -> Response {
 
 fn picture(app: &App, dir: &str, file: &str) -> Response {
     match app.files.get(&format!("{dir}/{file}")) {
-        Some(bytes) => (
-            [
-                (header::CONTENT_TYPE, "image/png"),
-                (header::CACHE_CONTROL, "max-age=3600"),
-            ],
-            bytes.clone(),
-        )
-            .into_response(),
+        Some(bytes) => http::png(bytes.clone()),
         None => (StatusCode::NOT_FOUND, "no such picture").into_response(),
     }
 }

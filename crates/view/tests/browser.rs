@@ -13,7 +13,7 @@ use serde_json::{json, Value};
 use xsheet_avatar::Avatar;
 use xsheet_core::{Eyes, Frame, Key, Phone};
 use xsheet_render::{DrawOptions, Drawer, IdleKind};
-use xsheet_view::devtools::{find_chromium, max_diff, Browser, Cdp};
+use xsheet_test_support::devtools::{find_chromium, max_diff, Browser, Cdp};
 use xsheet_view::{play_paced, serve, FrameSender, ViewConfig, ViewServer};
 
 fn root() -> PathBuf {

@@ -25,20 +25,27 @@ fn avatar() -> Arc<Avatar> {
 
 /// A plain HTTP/1.1 GET: the status code and the body.
 fn get(addr: SocketAddr, path: &str) -> (u16, Vec<u8>) {
+    let (code, _, body) = fetch(addr, path);
+    assert_ne!(code, 0, "no answer to {path}");
+    (code, body)
+}
+
+/// A plain HTTP/1.1 GET: the status code, the head (status line and headers) and the body;
+/// status 0 when the server closed without an answer (past its cap).
+fn fetch(addr: SocketAddr, path: &str) -> (u16, String, Vec<u8>) {
     let mut s = TcpStream::connect(addr).expect("connect");
     s.set_read_timeout(Some(Duration::from_secs(10)))
         .expect("timeout");
-    write!(
+    let mut raw = Vec::new();
+    // A refused connection may be closed before the request is written or read.
+    let _ = write!(
         s,
         "GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
-    )
-    .expect("request");
-    let mut raw = Vec::new();
-    s.read_to_end(&mut raw).expect("response");
-    let split = raw
-        .windows(4)
-        .position(|w| w == b"\r\n\r\n")
-        .expect("headers end");
+    );
+    let _ = s.read_to_end(&mut raw);
+    let Some(split) = raw.windows(4).position(|w| w == b"\r\n\r\n") else {
+        return (0, String::new(), Vec::new());
+    };
     let head = String::from_utf8_lossy(&raw[..split]).to_string();
     let code = head
         .split_whitespace()
@@ -52,7 +59,7 @@ fn get(addr: SocketAddr, path: &str) -> (u16, Vec<u8>) {
     {
         body = unchunk(&body);
     }
-    (code, body)
+    (code, head, body)
 }
 
 fn unchunk(mut data: &[u8]) -> Vec<u8> {
@@ -111,7 +118,11 @@ fn serves_the_page_the_avatar_and_every_picture() {
     let addr = server.addr();
     let (code, page) = get(addr, "/");
     assert_eq!(code, 200);
-    assert!(String::from_utf8_lossy(&page).contains("window.xsheetView"));
+    // The page's script is a file of its own, for the Content Security Policy.
+    assert!(String::from_utf8_lossy(&page).contains("<script src=\"/view.js\">"));
+    let (code, script) = get(addr, "/view.js");
+    assert_eq!(code, 200);
+    assert!(String::from_utf8_lossy(&script).contains("window.xsheetView"));
     let (code, info) = get(addr, "/avatar.json");
     assert_eq!(code, 200);
     let info: Value = serde_json::from_slice(&info).expect("json");
@@ -315,4 +326,119 @@ fn idle_motions_are_the_renderers_to_the_pixel() {
         compared.iter().any(|(_, lift)| *lift >= 7),
         "no full shrug compared: {compared:?}"
     );
+}
+
+#[test]
+fn every_answer_carries_the_security_headers_and_the_page_no_inline_script() {
+    let server = server();
+    let addr = server.addr();
+    for path in [
+        "/",
+        "/view.js",
+        "/draw.js",
+        "/avatar.json",
+        "/key/1.png",
+        "/key/9.png",
+    ] {
+        let (code, head, _) = fetch(addr, path);
+        let head = head.to_ascii_lowercase();
+        assert!(code == 200 || path == "/key/9.png", "{path}: {code}");
+        for want in [
+            "x-content-type-options: nosniff",
+            "referrer-policy: no-referrer",
+            "content-security-policy: default-src 'none'; script-src 'self';",
+        ] {
+            assert!(head.contains(want), "{path} lacks {want}: {head}");
+        }
+    }
+    let (_, _, page) = fetch(addr, "/");
+    let page = String::from_utf8_lossy(&page);
+    let scripts: Vec<&str> = page.split("<script").skip(1).collect();
+    assert_eq!(scripts.len(), 2, "{page}");
+    assert!(
+        scripts.iter().all(|s| s.starts_with(" src=\"/")),
+        "an inline script: {page}"
+    );
+    let handler = page.split_whitespace().find(|w| {
+        w.strip_prefix("on")
+            .and_then(|w| w.split_once('='))
+            .is_some_and(|(name, _)| {
+                !name.is_empty() && name.chars().all(|c| c.is_ascii_lowercase())
+            })
+    });
+    assert!(handler.is_none(), "an inline event handler: {handler:?}");
+}
+
+/// Waits until the server holds `n` connections open (a closed one frees its place a moment
+/// after the client sees it close).
+fn wait_for_connections(server: &ViewServer, n: usize) {
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    while server.connections() != n {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "{} connections open, not {n}",
+            server.connections()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Reads what the server says on a connection it refused: its 503, or nothing but the close.
+fn refused(mut s: TcpStream) -> String {
+    s.set_read_timeout(Some(Duration::from_secs(10)))
+        .expect("timeout");
+    let mut raw = Vec::new();
+    let _ = s.read_to_end(&mut raw);
+    String::from_utf8_lossy(&raw).to_string()
+}
+
+#[test]
+fn connections_past_the_cap_are_refused_and_the_server_goes_on() {
+    let mut config = ViewConfig::new(avatar(), 30.0);
+    config.max_connections = 4;
+    let server = serve(config).expect("serve");
+    let addr = server.addr();
+    // Three connections that say nothing and a page's WebSocket: the cap is reached.
+    let mut idle: Vec<TcpStream> = (0..3)
+        .map(|_| TcpStream::connect(addr).expect("connect"))
+        .collect();
+    let url = format!("ws://{addr}/ws");
+    let (mut ws, _) = tungstenite::connect(url.as_str()).expect("ws");
+    ws.read().expect("hello");
+    wait_for_connections(&server, 4);
+    // Past the cap: a connection gets a 503 and is closed, again and again; a request too (or
+    // no answer, when the close comes before the answer is read); a WebSocket handshake fails.
+    for _ in 0..3 {
+        let answer = refused(TcpStream::connect(addr).expect("connect"));
+        assert!(answer.starts_with("HTTP/1.1 503 "), "{answer}");
+        assert!(answer.contains("too many open connections"), "{answer}");
+    }
+    let (code, _, _) = fetch(addr, "/");
+    assert!(code == 503 || code == 0, "{code}");
+    assert!(
+        tungstenite::connect(url.as_str()).is_err(),
+        "a WebSocket past the cap"
+    );
+    // The WebSocket held its place throughout, and still gets frames.
+    let sender = server.sender();
+    assert!(sender.push(rest(0), sender.now()));
+    let v: Value =
+        serde_json::from_str(ws.read().expect("frame").to_text().expect("text")).expect("json");
+    assert_eq!(v["frame"], 0, "{v}");
+    // Once the others close, a well-behaved client gets its page again.
+    idle.clear();
+    drop(ws);
+    wait_for_connections(&server, 0);
+    let (code, page) = get(addr, "/");
+    assert_eq!(code, 200);
+    assert!(String::from_utf8_lossy(&page).contains("/view.js"));
+    // All four places are free again, and the fifth is refused again.
+    wait_for_connections(&server, 0);
+    let held: Vec<TcpStream> = (0..4)
+        .map(|_| TcpStream::connect(addr).expect("connect"))
+        .collect();
+    wait_for_connections(&server, 4);
+    let answer = refused(TcpStream::connect(addr).expect("connect"));
+    assert!(answer.starts_with("HTTP/1.1 503 "), "{answer}");
+    drop(held);
 }

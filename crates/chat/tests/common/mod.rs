@@ -122,6 +122,20 @@ impl Client {
 /// A raw HTTP/1.1 request (`head` without the blank line) and `body`; the status and the body
 /// of the answer, and how long it took.
 pub fn http(addr: SocketAddr, head: &str, body: &[u8]) -> (u16, String, Duration) {
+    let (text, took) = raw_http(addr, head, body);
+    let code = text
+        .split_whitespace()
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    let body = text
+        .split_once("\r\n\r\n")
+        .map_or(String::new(), |(_, b)| b.to_string());
+    (code, body, took)
+}
+
+/// The same request; the whole answer (status line, headers and body), and how long it took.
+pub fn raw_http(addr: SocketAddr, head: &str, body: &[u8]) -> (String, Duration) {
     let t = Instant::now();
     let mut s = TcpStream::connect(addr).expect("connect");
     s.set_read_timeout(Some(Duration::from_secs(20)))
@@ -132,16 +146,7 @@ pub fn http(addr: SocketAddr, head: &str, body: &[u8]) -> (u16, String, Duration
     let _ = s.write_all(body);
     let mut raw = Vec::new();
     let _ = s.read_to_end(&mut raw);
-    let text = String::from_utf8_lossy(&raw).to_string();
-    let code = text
-        .split_whitespace()
-        .nth(1)
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(0);
-    let body = text
-        .split_once("\r\n\r\n")
-        .map_or(String::new(), |(_, b)| b.to_string());
-    (code, body, t.elapsed())
+    (String::from_utf8_lossy(&raw).to_string(), t.elapsed())
 }
 
 /// Whether eSpeak NG is installed; prints why the test is skipped when not.

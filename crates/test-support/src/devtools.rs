@@ -1,7 +1,7 @@
-//! A headless Chromium driven over the Chrome DevTools Protocol, for tests of the pages served
-//! here and by the chat: the browser is started with a profile of its own, a page opened at a
+//! A headless Chromium driven over the Chrome DevTools Protocol, for tests of the pages the view
+//! and the chat serve: the browser is started with a profile of its own, a page opened at a
 //! URL, JavaScript evaluated in it, and its canvases read back to compare with
-//! [`xsheet_render::Drawer::draw`].
+//! `xsheet_render::Drawer::draw`.
 
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
