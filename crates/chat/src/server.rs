@@ -214,12 +214,12 @@ impl Hub {
         }
     }
 
+    /// The rules' settings with the avatar's keymap.
     fn rules_for(&self, avatar: &str) -> xsheet_rules::Config {
-        let mut rules = self.rules.clone();
-        if let Some(a) = self.avatars.get(avatar) {
-            rules.keymap = a.avatar.keymap().clone();
+        match self.avatars.get(avatar) {
+            Some(a) => self.rules.clone().with_keymap(a.avatar.keymap().clone()),
+            None => self.rules.clone(),
         }
-        rules
     }
 }
 

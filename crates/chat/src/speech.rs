@@ -3,17 +3,16 @@
 //! wave and its frames. The async server hands them jobs through a bounded queue and never
 //! blocks on them.
 
-use std::collections::HashMap;
 use std::io::Cursor;
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use xsheet_core::{Animation, Cuts, Phone, PhoneCut};
+use xsheet_core::Animation;
+use xsheet_pipeline::say::{Said, Say, SayOptions};
 use xsheet_pipeline::{EarsOptions, SyncOptions, Syncer};
-use xsheet_rules::engine::EMOTION_TAIL;
 use xsheet_rules::Config;
-use xsheet_tts::Engine;
+use xsheet_tts::{Speech, Timing};
 
 /// What to say.
 #[derive(Debug)]
@@ -148,7 +147,7 @@ fn worker(
     warm: Vec<(String, String)>,
     warmed: Arc<(Mutex<usize>, Condvar)>,
 ) {
-    let mut engines: HashMap<String, Box<dyn Engine>> = HashMap::new();
+    let mut say = Say::new();
     let mut syncer: Option<Syncer> = None;
     for (engine, voice) in warm {
         let job = Job {
@@ -159,7 +158,7 @@ fn worker(
             },
             rules: Config::default(),
         };
-        if let Err(e) = run(job, &mut engines, &mut syncer, &ears) {
+        if let Err(e) = run(job, &mut say, &mut syncer, &ears) {
             eprintln!("warning: chat: the {engine} engine did not warm up: {e}");
         }
     }
@@ -169,33 +168,35 @@ fn worker(
         signal.notify_all();
     }
     while let Ok((job, reply)) = rx.recv() {
-        let result = run(job, &mut engines, &mut syncer, &ears);
+        let result = run(job, &mut say, &mut syncer, &ears);
         let _ = reply.send(result);
     }
 }
 
+/// A job through the say pipeline ([`xsheet_pipeline::say`]), with the closing tail: typed
+/// text through its engine, or a recording timed by the ears.
 fn run(
     job: Job,
-    engines: &mut HashMap<String, Box<dyn Engine>>,
+    say: &mut Say,
     syncer: &mut Option<Syncer>,
     ears: &EarsOptions,
 ) -> Result<Spoken, String> {
-    let (samples, cuts, words, warnings) = match job.work {
+    let options = SayOptions {
+        config: job.rules,
+        keymap: None,
+        tail: true,
+    };
+    let (said, words) = match job.work {
         Work::Say {
             text,
             engine,
             voice,
         } => {
-            if !engines.contains_key(&engine) {
-                let e = xsheet_tts::engine(&engine).map_err(|e| e.to_string())?;
-                engines.insert(engine.clone(), e);
-            }
-            let Some(e) = engines.get_mut(&engine) else {
-                return Err(format!("the engine {engine} did not load"));
-            };
-            let speech = e.speak(&text, Some(&voice)).map_err(|e| e.to_string())?;
+            let said = say
+                .say(&engine, &text, Some(&voice), &options)
+                .map_err(|e| e.to_string())?;
             let words = xsheet_cuts::transcript::strip_tags(&text).unwrap_or_default();
-            (speech.samples, speech.cuts, words, speech.warnings)
+            (said, words)
         }
         Work::Voice { wav, transcript } => {
             let mut source =
@@ -209,7 +210,7 @@ fn run(
             if syncer.is_none() {
                 let s = Syncer::new(&SyncOptions {
                     ears: ears.clone(),
-                    config: job.rules.clone(),
+                    config: options.config.clone(),
                 })
                 .map_err(|e| e.to_string())?;
                 warnings.extend(s.notices().iter().cloned());
@@ -232,74 +233,25 @@ fn run(
                     .join(" "),
             };
             warnings.extend(synced.warnings);
-            (samples, synced.cuts, words, warnings)
+            // The recording as a speech timed by the ears.
+            let speech = Speech {
+                samples,
+                rate: 16_000,
+                cuts: synced.cuts,
+                timing: Timing::Aligned,
+                warnings,
+            };
+            (
+                Said::of(speech, &options).map_err(|e| e.to_string())?,
+                words,
+            )
         }
     };
-    let cuts = with_tail(cuts);
-    let animation = xsheet_rules::animate(&cuts, &job.rules).map_err(|e| e.to_string())?;
-    let wav = wav_bytes(&samples)?;
     Ok(Spoken {
-        wav,
-        duration: samples.len() as f64 / 16_000.0,
-        animation,
+        duration: said.speech.duration(),
+        wav: said.wav,
+        animation: said.animation,
         words,
-        warnings,
+        warnings: said.speech.warnings,
     })
-}
-
-/// The cuts with a closing pause that lasts [`EMOTION_TAIL`] past the last word, so an emotion
-/// at the sentence's end shows after the speech, as the rules play it.
-fn with_tail(mut cuts: Cuts) -> Cuts {
-    let end = cuts.duration();
-    let want = cuts.words.last().map_or(end, |w| w.end + EMOTION_TAIL);
-    if want > end {
-        match cuts.phones.last_mut() {
-            Some(last) if last.phone.is_pause() => last.end = want,
-            _ => cuts.phones.push(PhoneCut::new(Phone::Pau, end, want)),
-        }
-    }
-    cuts
-}
-
-/// 16 kHz 16-bit mono samples as a WAV file.
-fn wav_bytes(samples: &[i16]) -> Result<Vec<u8>, String> {
-    let spec = hound::WavSpec {
-        channels: 1,
-        sample_rate: 16_000,
-        bits_per_sample: 16,
-        sample_format: hound::SampleFormat::Int,
-    };
-    let mut out = Cursor::new(Vec::with_capacity(44 + samples.len() * 2));
-    let err = |e: hound::Error| format!("cannot write the speech as WAV: {e}");
-    let mut w = hound::WavWriter::new(&mut out, spec).map_err(err)?;
-    for &s in samples {
-        w.write_sample(s).map_err(err)?;
-    }
-    w.finalize().map_err(err)?;
-    Ok(out.into_inner())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use xsheet_core::WordCut;
-
-    #[test]
-    fn the_tail_outlasts_the_last_word() {
-        let p = |s, e| PhoneCut::new(Phone::from_arpabet("aa").expect("aa"), s, e);
-        let cuts = Cuts {
-            phones: vec![p(0.0, 0.5)],
-            words: vec![WordCut::new("ah", 0.0, 0.5)],
-            alphabet: Default::default(),
-        };
-        let t = with_tail(cuts);
-        assert_eq!(t.phones.len(), 2);
-        assert!((t.duration() - (0.5 + EMOTION_TAIL)).abs() < 1e-9);
-        let again = with_tail(t.clone());
-        assert_eq!(
-            again.phones.len(),
-            2,
-            "a closing pause is lengthened, not added"
-        );
-    }
 }

@@ -371,9 +371,10 @@ fn sync(args: SyncArgs) -> Result<()> {
     let audio = &args.audio[0];
     let synced = audio::sync_one(audio, &args.source, config.clone(), args.progress)?;
     if let (Some(out), Some(avatar)) = (&args.render.render, &avatar) {
-        let mut config = config;
-        config.keymap = avatar.keymap().clone();
-        let drawn = Synced::from_cuts(synced.cuts.clone(), &config)?;
+        let drawn = Synced::from_cuts(
+            synced.cuts.clone(),
+            &config.with_keymap(avatar.keymap().clone()),
+        )?;
         visual::render_to(
             &drawn.animation,
             &args.render,

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 
+use xsheet_pipeline::say::SayOptions;
 use xsheet_pipeline::Synced;
 
 use crate::visual::{self, RenderArgs};
@@ -41,37 +42,37 @@ pub struct SayArgs {
 pub fn say(args: SayArgs) -> Result<()> {
     let config = args.output.config()?;
     xsheet::export::exporter_for(&args.output.format)?;
+    // The avatar of a render, loaded before the engine runs; its keymap draws the frames.
+    let avatar = match &args.render.render {
+        Some(_) => Some(visual::load_avatar(&args.render.avatar)?),
+        None => None,
+    };
     let mut engine = xsheet_tts::engine(&args.engine)?;
-    let speech = engine.speak(&args.text, args.voice.as_deref())?;
-    for w in &speech.warnings {
+    let options = SayOptions {
+        config,
+        keymap: avatar.map(|a| a.keymap().clone()),
+        tail: false,
+    };
+    let said =
+        xsheet_pipeline::say::say(engine.as_mut(), &args.text, args.voice.as_deref(), &options)?;
+    for w in &said.speech.warnings {
         crate::warn(w);
     }
-    if speech.timing == xsheet_tts::Timing::Aligned {
+    if said.speech.timing == xsheet_tts::Timing::Aligned {
         crate::warn(format!(
             "{} gives no phone timings: the aligner timed its speech",
             engine.name()
         ));
     }
-    // The speech as a WAV file, made once, for --wav and for a video's sound.
-    let wav_bytes = if args.wav.is_some() || args.render.render.is_some() {
-        speech.wav_bytes()?
-    } else {
-        Vec::new()
-    };
     let wav = match &args.wav {
         Some(path) => {
-            std::fs::write(path, &wav_bytes)
+            std::fs::write(path, &said.wav)
                 .with_context(|| format!("cannot write {}", path.display()))?;
             Some(path.clone())
         }
         None => None,
     };
-    let synced = Synced::from_cuts(speech.cuts.clone(), &config)?;
-    if let Some(out) = &args.render.render {
-        let avatar = visual::load_avatar(&args.render.avatar)?;
-        let mut config = config;
-        config.keymap = avatar.keymap().clone();
-        let drawn = Synced::from_cuts(speech.cuts.clone(), &config)?;
+    if let (Some(out), Some(drawn)) = (&args.render.render, &said.drawn) {
         // A video gets the speech: from --wav, or a temporary file.
         let temp = tempfile::Builder::new()
             .suffix(".wav")
@@ -80,19 +81,20 @@ pub fn say(args: SayArgs) -> Result<()> {
         let audio = match &wav {
             Some(p) => p.clone(),
             None => {
-                std::fs::write(temp.path(), &wav_bytes).context("cannot write a temporary WAV")?;
+                std::fs::write(temp.path(), &said.wav).context("cannot write a temporary WAV")?;
                 temp.path().to_path_buf()
             }
         };
         visual::render_to(
-            &drawn.animation,
+            drawn,
             &args.render,
             out,
             Some(audio.as_path()).filter(|_| crate::is_video(out)),
         )?;
     }
     if args.play {
-        let samples: Vec<f32> = speech
+        let samples: Vec<f32> = said
+            .speech
             .samples
             .iter()
             .map(|&s| f32::from(s) / 32_768.0)
@@ -109,6 +111,11 @@ pub fn say(args: SayArgs) -> Result<()> {
         return Ok(());
     }
     let sound = wav.map(|p| p.display().to_string());
+    let synced = Synced {
+        cuts: said.cuts,
+        animation: said.animation,
+        warnings: Vec::new(),
+    };
     crate::write_frames(&synced, &args.output, &args.output.output, sound)
 }
 

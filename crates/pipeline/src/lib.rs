@@ -3,7 +3,8 @@
 //! [`Ears`] is the phoneme source chosen by name (`auto`, `whisper`, `words`, `phones`, or an
 //! external program); [`Ears::cuts_of_files`] finds the cuts of many recordings in one run, the
 //! models loaded once, short clips sharing Whisper's window; each file's result comes with the
-//! warnings that concern it (a truncated WAV, a transcript that does not fit).
+//! warnings that concern it (a truncated WAV, a transcript that does not fit). [`say`] is text
+//! through a speech engine to speech and frames.
 //!
 //! ```
 //! use xsheet_pipeline::{Ears, EarsOptions, Job, RecognizerChoice};
@@ -30,6 +31,7 @@
 pub mod ears;
 pub mod eval;
 pub mod live;
+pub mod say;
 pub mod sync;
 
 pub use ears::{Ears, EarsOptions, FileCuts, Job, RecognizerChoice};

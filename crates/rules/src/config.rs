@@ -206,6 +206,12 @@ impl Config {
         }
     }
 
+    /// The same settings with another phone→keyframe table: an avatar's
+    /// (`config.with_keymap(avatar.keymap().clone())`).
+    pub fn with_keymap(self, keymap: KeyMap) -> Self {
+        Config { keymap, ..self }
+    }
+
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), Error> {
         if !(1.0..=1000.0).contains(&self.fps) {
@@ -232,6 +238,28 @@ mod tests {
         assert!(r.has(Rule::Diphthongs) && r.has(Rule::Allophones) && !r.has(Rule::Blinks));
         assert!("all,-bogus".parse::<Rules>().is_err());
         assert_eq!(Rules::all().to_string().split(',').count(), 7);
+    }
+
+    #[test]
+    fn with_keymap_changes_the_keymap_only() {
+        let mut keymap = KeyMap::default();
+        keymap
+            .set(
+                xsheet_core::Phone::Aa,
+                xsheet_core::KeySpec::Single(xsheet_core::Key::REST),
+            )
+            .expect("set");
+        let base = Config {
+            rules: Rules::simple(),
+            ..Config::at_fps(24.0)
+        };
+        let with = base.clone().with_keymap(keymap.clone());
+        assert_eq!(with.keymap, keymap);
+        assert_ne!(with.keymap, base.keymap);
+        assert_eq!(
+            (with.fps, with.rounding, with.rules),
+            (base.fps, base.rounding, base.rules)
+        );
     }
 
     #[test]
