@@ -154,19 +154,19 @@ pub(super) fn frame_text(
 
 /// A message accepted for speaking: where it goes, and who said it.
 #[derive(Debug)]
-pub(super) struct Accepted {
-    pub(super) room: String,
-    pub(super) pid: u32,
-    pub(super) id: u64,
-    pub(super) kind: &'static str,
-    pub(super) shown_text: Option<String>,
+struct Accepted {
+    room: String,
+    pid: u32,
+    id: u64,
+    kind: &'static str,
+    shown_text: Option<String>,
     /// The speaker's name and avatar when they sent it.
-    pub(super) speaker: (String, String),
+    speaker: (String, String),
 }
 
 /// Sends a spoken message and its frames to every page of the room, and keeps it in the
 /// history.
-pub(super) fn deliver(hub: &Hub, m: Accepted, spoken: Spoken) {
+fn deliver(hub: &Hub, m: Accepted, spoken: Spoken) {
     let Accepted {
         room,
         pid,

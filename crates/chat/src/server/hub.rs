@@ -213,7 +213,7 @@ impl Hub {
 }
 
 /// A name, not a path or markup: 1 to `max` letters, digits, `-` and `_`.
-pub(super) fn is_name(name: &str, max: usize) -> bool {
+fn is_name(name: &str, max: usize) -> bool {
     !name.is_empty()
         && name.len() <= max
         && name

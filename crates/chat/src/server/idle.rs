@@ -9,7 +9,7 @@ use super::flow::{broadcast, frame_text};
 use super::hub::Hub;
 
 /// How far ahead idle frames are sent.
-pub(super) const IDLE_AHEAD_MS: f64 = 2000.0;
+const IDLE_AHEAD_MS: f64 = 2000.0;
 
 /// An idle frame: the avatar at rest (keyframe 1, a pause, no emotion) at stream frame
 /// `index`; its eyes blink for 4 frames (half, closed, closed, half) once in every 4 s, at a

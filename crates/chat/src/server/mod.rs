@@ -18,9 +18,6 @@ use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use axum::extract::DefaultBodyLimit;
-use axum::routing::{get, post};
-use axum::Router;
 use serde_json::json;
 use tokio::sync::watch;
 use xsheet_avatar::Avatar;
@@ -28,11 +25,9 @@ use xsheet_core::{Animation, Emotion, Frame};
 use xsheet_render::DrawOptions;
 
 use crate::speech::Speakers;
-use crate::{ChatConfig, ChatError};
+use crate::{ChatConfig, ChatError, Limits};
 use hub::{AvatarAssets, Counters, Hub, VoiceChoice};
 use idle::{idle_frame, idle_loop};
-use routes::{avatar_file, avatar_json, chat_js, create_room, draw_js, lists_route, page, voice};
-use session::ws;
 
 pub use hub::Stats;
 
@@ -139,75 +134,10 @@ pub fn serve(config: ChatConfig) -> Result<ChatServer, ChatError> {
         .validate()
         .map_err(|e| ChatError::Config(e.to_string()))?;
     let fps = config.rules.fps;
-    let mut avatars = HashMap::new();
-    for name in &config.avatars {
-        let avatar = xsheet_avatar::find_avatar(name).map_err(|source| ChatError::Avatar {
-            name: name.clone(),
-            source,
-        })?;
-        let info = xsheet_view::avatar_info(&avatar, fps).to_string();
-        let files = xsheet_view::encode_avatar(&avatar).map_err(|source| ChatError::Avatar {
-            name: name.clone(),
-            source,
-        })?;
-        avatars.insert(
-            name.clone(),
-            AvatarAssets {
-                avatar: Arc::new(avatar),
-                info,
-                files,
-            },
-        );
-    }
-    if avatars.is_empty() {
-        return Err(ChatError::Config("no avatar to offer".into()));
-    }
-    let mut voices = Vec::new();
-    for engine in &config.engines {
-        match xsheet_tts::engine(engine).and_then(|e| e.voices()) {
-            Ok(list) => voices.extend(list.into_iter().map(|v| VoiceChoice {
-                id: format!("{}/{}", v.engine, v.name),
-                engine: v.engine.to_string(),
-                voice: v.name,
-                description: v.description,
-            })),
-            Err(e) => eprintln!("warning: chat: the {engine} engine is left out: {e}"),
-        }
-    }
-    if voices.is_empty() {
-        return Err(ChatError::Config(format!(
-            "no voice to offer: none of the engines {} is installed",
-            config.engines.join(", ")
-        )));
-    }
-    // Each engine's first voice, to load the engine on every worker before the first message.
-    let mut warm: Vec<(String, String)> = Vec::new();
-    for v in &voices {
-        if !warm.iter().any(|(e, _)| *e == v.engine) {
-            warm.push((v.engine.clone(), v.voice.clone()));
-        }
-    }
-    let mut avatar_names: Vec<&String> = avatars.keys().collect();
-    avatar_names.sort();
-    let l = &config.limits;
-    let lists = json!({
-        "avatars": avatar_names,
-        "voices": voices.iter().map(|v| json!({
-            "id": v.id, "engine": v.engine, "voice": v.voice, "description": v.description,
-        })).collect::<Vec<_>>(),
-        "emotions": Emotion::ALL.iter().map(|e| e.name()).collect::<Vec<_>>(),
-        "limits": {
-            "text_chars": l.text_chars,
-            "name_chars": l.name_chars,
-            "upload_bytes": l.upload_bytes,
-            "upload_seconds": l.upload_seconds,
-            "messages_per_minute": l.messages_per_minute,
-            "participants_per_room": l.participants_per_room,
-        },
-        "fps": fps,
-    })
-    .to_string();
-
+    let avatars = load_avatars(&config.avatars, fps)?;
+    let voices = offered_voices(&config.engines)?;
+    let warm = warm_voices(&voices);
+    let lists = lists_json(&avatars, &voices, &config.limits, fps);
     let (stop, stopping) = watch::channel(false);
     let hub = Arc::new(Hub {
         start: Instant::now(),
@@ -231,23 +161,102 @@ pub fn serve(config: ChatConfig) -> Result<ChatServer, ChatError> {
         counters: Counters::default(),
         stop: stopping,
     });
-    let upload_limit = config.limits.upload_bytes;
-    let router = Router::new()
-        .route("/", get(page))
-        .route("/chat.js", get(chat_js))
-        .route("/draw.js", get(draw_js))
-        .route("/api/lists", get(lists_route))
-        .route("/api/rooms", post(create_room))
-        .route("/api/voice", post(voice))
-        .route("/avatars/{name}/avatar.json", get(avatar_json))
-        .route("/avatars/{name}/{dir}/{file}", get(avatar_file))
-        .route("/ws", get(ws))
-        .layer(DefaultBodyLimit::max(upload_limit))
-        .with_state(hub.clone());
+    let router = routes::router(hub.clone());
     let mut tasks: Vec<xsheet_view::http::Task> = Vec::new();
     if hub.idle {
         tasks.push(Box::pin(idle_loop(hub.clone())));
     }
     let server = xsheet_view::http::start(&listen, stop, router, tasks)?;
     Ok(ChatServer { server, hub })
+}
+
+/// The avatars offered, by name, loaded and their pictures encoded once.
+fn load_avatars(names: &[String], fps: f64) -> Result<HashMap<String, AvatarAssets>, ChatError> {
+    let mut avatars = HashMap::new();
+    for name in names {
+        let avatar = xsheet_avatar::find_avatar(name).map_err(|source| ChatError::Avatar {
+            name: name.clone(),
+            source,
+        })?;
+        let info = xsheet_view::avatar_info(&avatar, fps).to_string();
+        let files = xsheet_view::encode_avatar(&avatar).map_err(|source| ChatError::Avatar {
+            name: name.clone(),
+            source,
+        })?;
+        avatars.insert(
+            name.clone(),
+            AvatarAssets {
+                avatar: Arc::new(avatar),
+                info,
+                files,
+            },
+        );
+    }
+    if avatars.is_empty() {
+        return Err(ChatError::Config("no avatar to offer".into()));
+    }
+    Ok(avatars)
+}
+
+/// Every voice of the engines that are installed; an engine that is not is left out with a
+/// warning.
+fn offered_voices(engines: &[String]) -> Result<Vec<VoiceChoice>, ChatError> {
+    let mut voices = Vec::new();
+    for engine in engines {
+        match xsheet_tts::engine(engine).and_then(|e| e.voices()) {
+            Ok(list) => voices.extend(list.into_iter().map(|v| VoiceChoice {
+                id: format!("{}/{}", v.engine, v.name),
+                engine: v.engine.to_string(),
+                voice: v.name,
+                description: v.description,
+            })),
+            Err(e) => eprintln!("warning: chat: the {engine} engine is left out: {e}"),
+        }
+    }
+    if voices.is_empty() {
+        return Err(ChatError::Config(format!(
+            "no voice to offer: none of the engines {} is installed",
+            engines.join(", ")
+        )));
+    }
+    Ok(voices)
+}
+
+/// Each engine's first voice, to load the engine on every worker before the first message.
+fn warm_voices(voices: &[VoiceChoice]) -> Vec<(String, String)> {
+    let mut warm: Vec<(String, String)> = Vec::new();
+    for v in voices {
+        if !warm.iter().any(|(e, _)| *e == v.engine) {
+            warm.push((v.engine.clone(), v.voice.clone()));
+        }
+    }
+    warm
+}
+
+/// `/api/lists`: the avatars, voices, emotions and limits, for the page.
+fn lists_json(
+    avatars: &HashMap<String, AvatarAssets>,
+    voices: &[VoiceChoice],
+    l: &Limits,
+    fps: f64,
+) -> String {
+    let mut avatar_names: Vec<&String> = avatars.keys().collect();
+    avatar_names.sort();
+    json!({
+        "avatars": avatar_names,
+        "voices": voices.iter().map(|v| json!({
+            "id": v.id, "engine": v.engine, "voice": v.voice, "description": v.description,
+        })).collect::<Vec<_>>(),
+        "emotions": Emotion::ALL.iter().map(|e| e.name()).collect::<Vec<_>>(),
+        "limits": {
+            "text_chars": l.text_chars,
+            "name_chars": l.name_chars,
+            "upload_bytes": l.upload_bytes,
+            "upload_seconds": l.upload_seconds,
+            "messages_per_minute": l.messages_per_minute,
+            "participants_per_room": l.participants_per_room,
+        },
+        "fps": fps,
+    })
+    .to_string()
 }

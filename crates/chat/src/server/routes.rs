@@ -5,25 +5,44 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
 use axum::body::{Body, Bytes};
-use axum::extract::{Path, State};
+use axum::extract::{DefaultBodyLimit, Path, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::Router;
 use serde_json::{json, Value};
 
 use super::flow::submit;
 use super::hub::Hub;
-use super::session::check_text;
+use super::session::{check_text, ws};
 use crate::speech::Work;
 
-pub(super) const PAGE: &str = include_str!("../page.html");
+const PAGE: &str = include_str!("../page.html");
 
-pub(super) const CHAT_JS: &str = include_str!("../chat.js");
+const CHAT_JS: &str = include_str!("../chat.js");
+
+/// Every route, on the hub.
+pub(super) fn router(hub: Arc<Hub>) -> Router {
+    let upload_limit = hub.limits.upload_bytes;
+    Router::new()
+        .route("/", get(page))
+        .route("/chat.js", get(chat_js))
+        .route("/draw.js", get(draw_js))
+        .route("/api/lists", get(lists_route))
+        .route("/api/rooms", post(create_room))
+        .route("/api/voice", post(voice))
+        .route("/avatars/{name}/avatar.json", get(avatar_json))
+        .route("/avatars/{name}/{dir}/{file}", get(avatar_file))
+        .route("/ws", get(ws))
+        .layer(DefaultBodyLimit::max(upload_limit))
+        .with_state(hub)
+}
 
 pub(super) fn text(content_type: &'static str, body: &'static str) -> Response {
     ([(header::CONTENT_TYPE, content_type)], body).into_response()
 }
 
-pub(super) fn json_response(status: StatusCode, body: Value) -> Response {
+fn json_response(status: StatusCode, body: Value) -> Response {
     (
         status,
         [(header::CONTENT_TYPE, "application/json")],
@@ -32,24 +51,24 @@ pub(super) fn json_response(status: StatusCode, body: Value) -> Response {
         .into_response()
 }
 
-pub(super) fn http_error(hub: &Hub, status: StatusCode, message: impl Into<String>) -> Response {
+fn http_error(hub: &Hub, status: StatusCode, message: impl Into<String>) -> Response {
     hub.counters.errors.fetch_add(1, Ordering::Relaxed);
     json_response(status, json!({ "error": message.into() }))
 }
 
-pub(super) async fn page() -> Response {
+async fn page() -> Response {
     text("text/html; charset=utf-8", PAGE)
 }
 
-pub(super) async fn chat_js() -> Response {
+async fn chat_js() -> Response {
     text("text/javascript; charset=utf-8", CHAT_JS)
 }
 
-pub(super) async fn draw_js() -> Response {
+async fn draw_js() -> Response {
     text("text/javascript; charset=utf-8", xsheet_view::DRAW_JS)
 }
 
-pub(super) async fn lists_route(State(hub): State<Arc<Hub>>) -> Response {
+async fn lists_route(State(hub): State<Arc<Hub>>) -> Response {
     (
         [(header::CONTENT_TYPE, "application/json")],
         hub.lists.clone(),
@@ -57,14 +76,14 @@ pub(super) async fn lists_route(State(hub): State<Arc<Hub>>) -> Response {
         .into_response()
 }
 
-pub(super) async fn avatar_json(State(hub): State<Arc<Hub>>, Path(name): Path<String>) -> Response {
+async fn avatar_json(State(hub): State<Arc<Hub>>, Path(name): Path<String>) -> Response {
     match hub.avatars.get(&name) {
         Some(a) => ([(header::CONTENT_TYPE, "application/json")], a.info.clone()).into_response(),
         None => http_error(&hub, StatusCode::NOT_FOUND, "no such avatar"),
     }
 }
 
-pub(super) async fn avatar_file(
+async fn avatar_file(
     State(hub): State<Arc<Hub>>,
     Path((name, dir, file)): Path<(String, String, String)>,
 ) -> Response {
@@ -80,7 +99,7 @@ pub(super) async fn avatar_file(
 }
 
 /// The declared length of a request's body, if it says one.
-pub(super) fn content_length(headers: &HeaderMap) -> Option<u64> {
+fn content_length(headers: &HeaderMap) -> Option<u64> {
     headers
         .get(header::CONTENT_LENGTH)?
         .to_str()
@@ -92,7 +111,7 @@ pub(super) fn content_length(headers: &HeaderMap) -> Option<u64> {
 
 /// Reads a body of at most `limit` bytes: a declared length over it is refused before anything
 /// is read, and a body that runs past it (chunked) is cut off with the same answer.
-pub(super) async fn read_body(
+async fn read_body(
     hub: &Hub,
     headers: &HeaderMap,
     body: Body,
@@ -116,11 +135,7 @@ pub(super) async fn read_body(
     })
 }
 
-pub(super) async fn create_room(
-    State(hub): State<Arc<Hub>>,
-    headers: HeaderMap,
-    body: Body,
-) -> Response {
+async fn create_room(State(hub): State<Arc<Hub>>, headers: HeaderMap, body: Body) -> Response {
     if !hub.open_rooms {
         return http_error(
             &hub,
@@ -161,7 +176,7 @@ pub(super) async fn create_room(
 }
 
 /// `%XX` decoded (UTF-8), `+` left as it is; `None` for a broken escape or bad UTF-8.
-pub(super) fn percent_decode(s: &str) -> Option<String> {
+fn percent_decode(s: &str) -> Option<String> {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
@@ -180,7 +195,7 @@ pub(super) fn percent_decode(s: &str) -> Option<String> {
 
 /// `POST /api/voice`: a recorded message. `Authorization: Bearer ROOM:ID:KEY` (the welcome's
 /// `upload`), the WAV as the body, its text (optional, percent-encoded) in `X-Xsheet-Text`.
-pub(super) async fn voice(State(hub): State<Arc<Hub>>, headers: HeaderMap, body: Body) -> Response {
+async fn voice(State(hub): State<Arc<Hub>>, headers: HeaderMap, body: Body) -> Response {
     let auth = headers
         .get(header::AUTHORIZATION)
         .and_then(|v| v.to_str().ok())

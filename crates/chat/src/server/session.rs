@@ -163,7 +163,7 @@ pub(super) fn leave(hub: &Hub, room: &str, pid: u32) {
 
 /// What a joined page may send.
 #[derive(Debug, PartialEq)]
-pub(super) enum Request {
+enum Request {
     /// A typed message, within the limits, and the page's label for it.
     Say {
         text: String,
@@ -174,7 +174,7 @@ pub(super) enum Request {
 }
 
 /// Reads one text frame from a joined page: a request within the limits, or why not.
-pub(super) fn parse_request(limits: &Limits, text: &str) -> Result<Request, Refusal> {
+fn parse_request(limits: &Limits, text: &str) -> Result<Request, Refusal> {
     let v: Value = serde_json::from_str(text)
         .map_err(|e| fatal("bad_json", format!("the message is not JSON: {e}")))?;
     match v["type"].as_str() {
@@ -208,7 +208,7 @@ pub(super) fn parse_request(limits: &Limits, text: &str) -> Result<Request, Refu
 }
 
 /// One text frame from a joined page.
-pub(super) fn handle(hub: &Arc<Hub>, room: &str, pid: u32, text: &str) -> Result<(), Refusal> {
+fn handle(hub: &Arc<Hub>, room: &str, pid: u32, text: &str) -> Result<(), Refusal> {
     match parse_request(&hub.limits, text)? {
         Request::Say { text, client_ref } => submit(
             hub,
