@@ -285,6 +285,22 @@ pub async fn security_headers(mut r: Response) -> Response {
     r
 }
 
+/// A script, as the pages load it.
+pub fn javascript(text: &'static str) -> Response {
+    use axum::response::IntoResponse;
+    (
+        [(header::CONTENT_TYPE, "text/javascript; charset=utf-8")],
+        text,
+    )
+        .into_response()
+}
+
+/// JSON, already written out.
+pub fn json(text: String) -> Response {
+    use axum::response::IntoResponse;
+    ([(header::CONTENT_TYPE, "application/json")], text).into_response()
+}
+
 /// A picture of an avatar, as the pages load it: PNG, cached for an hour.
 pub fn png(bytes: Vec<u8>) -> Response {
     use axum::response::IntoResponse;

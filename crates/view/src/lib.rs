@@ -61,7 +61,7 @@ use std::time::{Duration, Instant};
 
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Path, State};
-use axum::http::{header, StatusCode};
+use axum::http::StatusCode;
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::get;
 use axum::Router;
@@ -498,29 +498,16 @@ async fn page() -> Html<&'static str> {
     Html(PAGE)
 }
 
-/// A script, as `/view.js` and `/draw.js` serve it.
-fn script(text: &'static str) -> Response {
-    (
-        [(header::CONTENT_TYPE, "text/javascript; charset=utf-8")],
-        text,
-    )
-        .into_response()
-}
-
 async fn view_js() -> Response {
-    script(VIEW_JS)
+    http::javascript(VIEW_JS)
 }
 
 async fn draw_js() -> Response {
-    script(DRAW_JS)
+    http::javascript(DRAW_JS)
 }
 
 async fn avatar_json(State(app): State<Arc<App>>) -> Response {
-    (
-        [(header::CONTENT_TYPE, "application/json")],
-        app.info.clone(),
-    )
-        .into_response()
+    http::json(app.info.clone())
 }
 
 fn picture(app: &App, dir: &str, file: &str) -> Response {

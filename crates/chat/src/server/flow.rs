@@ -167,19 +167,12 @@ struct Accepted {
 /// Sends a spoken message and its frames to every page of the room, and keeps it in the
 /// history.
 fn deliver(hub: &Hub, m: Accepted, spoken: Spoken) {
-    let Accepted {
-        room,
-        pid,
-        id,
-        kind,
-        shown_text,
-        speaker,
-    } = m;
-    let room = room.as_str();
+    let room = m.room.as_str();
+    let (pid, id, kind) = (m.pid, m.id, m.kind);
     let now_ms = hub.now_ms();
     let lead_ms = hub.lead.as_secs_f64() * 1000.0;
     let length_ms = spoken.animation.duration * 1000.0;
-    let (name, avatar_name) = speaker;
+    let (name, avatar_name) = m.speaker;
     let start_ms = {
         let mut rooms = hub.rooms();
         match rooms
@@ -199,7 +192,7 @@ fn deliver(hub: &Hub, m: Accepted, spoken: Spoken) {
     let Some(assets) = hub.avatars.get(&avatar_name) else {
         return;
     };
-    let text = shown_text.unwrap_or_else(|| spoken.words.clone());
+    let text = m.shown_text.unwrap_or_else(|| spoken.words.clone());
     let audio = format!(
         "data:audio/wav;base64,{}",
         base64::engine::general_purpose::STANDARD.encode(&spoken.wav)

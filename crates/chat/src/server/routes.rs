@@ -38,10 +38,6 @@ pub(super) fn router(hub: Arc<Hub>) -> Router {
         .with_state(hub)
 }
 
-pub(super) fn text(content_type: &'static str, body: &'static str) -> Response {
-    ([(header::CONTENT_TYPE, content_type)], body).into_response()
-}
-
 fn json_response(status: StatusCode, body: Value) -> Response {
     (
         status,
@@ -57,28 +53,24 @@ fn http_error(hub: &Hub, status: StatusCode, message: impl Into<String>) -> Resp
 }
 
 async fn page() -> Response {
-    text("text/html; charset=utf-8", PAGE)
+    ([(header::CONTENT_TYPE, "text/html; charset=utf-8")], PAGE).into_response()
 }
 
 async fn chat_js() -> Response {
-    text("text/javascript; charset=utf-8", CHAT_JS)
+    xsheet_view::http::javascript(CHAT_JS)
 }
 
 async fn draw_js() -> Response {
-    text("text/javascript; charset=utf-8", xsheet_view::DRAW_JS)
+    xsheet_view::http::javascript(xsheet_view::DRAW_JS)
 }
 
 async fn lists_route(State(hub): State<Arc<Hub>>) -> Response {
-    (
-        [(header::CONTENT_TYPE, "application/json")],
-        hub.lists.clone(),
-    )
-        .into_response()
+    xsheet_view::http::json(hub.lists.clone())
 }
 
 async fn avatar_json(State(hub): State<Arc<Hub>>, Path(name): Path<String>) -> Response {
     match hub.avatars.get(&name) {
-        Some(a) => ([(header::CONTENT_TYPE, "application/json")], a.info.clone()).into_response(),
+        Some(a) => xsheet_view::http::json(a.info.clone()),
         None => http_error(&hub, StatusCode::NOT_FOUND, "no such avatar"),
     }
 }
