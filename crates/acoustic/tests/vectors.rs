@@ -15,10 +15,10 @@
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
+use xsheet_acoustic::encoder::{Encoder, StreamConfig, StreamingEncoder};
 use xsheet_acoustic::frontend::N_MELS;
 use xsheet_acoustic::network::WHISPER_KIND;
 use xsheet_acoustic::{FrontEnd, Input, Network};
-use xsheet_acoustic::encoder::{Encoder, StreamConfig, StreamingEncoder};
 
 fn data() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")

@@ -578,8 +578,8 @@ impl LiveInput {
         info: InputInfo,
         shared: Arc<Shared>,
     ) -> Result<LiveInput> {
-        let delay =
-            resampler.output_delay_samples() + resampler.output_len(info.chunk_frames as u64) as usize;
+        let delay = resampler.output_delay_samples()
+            + resampler.output_len(info.chunk_frames as u64) as usize;
         let (tx, rx) = crossbeam_channel::bounded(CHANNEL_DEPTH);
         let consumer = std::thread::Builder::new()
             .name("xsheet-live-consumer".into())

@@ -14,9 +14,9 @@
 use std::error::Error;
 use std::path::PathBuf;
 
-use xsheet_rules::{Config, Fallback};
 use xsheet_pipeline::live::{LiveOptions, LiveRecognizer, LiveSource, Session};
 use xsheet_recognize::streaming::Replay;
+use xsheet_rules::{Config, Fallback};
 
 fn main() -> Result<(), Box<dyn Error>> {
     let dir = std::env::args()

@@ -6,9 +6,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use xsheet_rules::{Config, Provenance};
 use xsheet_pipeline::live::{run, LiveOptions, LiveRecognizer, LiveSource, Session};
 use xsheet_recognize::streaming::Replay;
+use xsheet_rules::{Config, Provenance};
 
 fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -20,4 +20,3 @@ pub mod transcribe;
 pub use transcribe::{Whisper, WhisperOptions, Window};
 /// The model files, their conversion and where they are installed: `xsheet-whisper-model`.
 pub use xsheet_whisper_model::{convert, ct2, ggml, models, Error, ModelName, INSTALL_HINT};
-

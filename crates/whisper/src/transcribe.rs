@@ -334,8 +334,7 @@ impl Whisper {
             self.window
                 .extend(std::iter::repeat_n(0.0f32, (gap * RATE) as usize));
             let start = self.window.len() as f64 / RATE;
-            self.window
-                .extend_from_slice(u.samples);
+            self.window.extend_from_slice(u.samples);
             let end = self.window.len() as f64 / RATE;
             spans.push((start, end));
         }

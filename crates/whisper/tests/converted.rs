@@ -10,9 +10,13 @@ use xsheet_whisper::ggml::FileType;
 fn whisper_cpp_loads_the_converted_model() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("ggml-small.bin");
-    let ggml = convert(&common::small_model(), &common::vocabulary(), FileType::Q8_0).expect("converts");
+    let ggml = convert(
+        &common::small_model(),
+        &common::vocabulary(),
+        FileType::Q8_0,
+    )
+    .expect("converts");
     std::fs::write(&path, ggml.to_bytes().expect("writes")).expect("writes the file");
     let loaded = xsheet_whisper::transcribe::Whisper::load(&path, None, Default::default());
     assert!(loaded.is_ok(), "{:?}", loaded.err());
 }
-

@@ -162,10 +162,10 @@ pub use xsheet_rules as rules;
 pub use xsheet_acoustic as acoustic;
 #[cfg(feature = "chat")]
 pub use xsheet_chat as chat;
-#[cfg(feature = "device")]
-pub use xsheet_live as device;
 #[cfg(feature = "eval")]
 pub use xsheet_eval as eval;
+#[cfg(feature = "device")]
+pub use xsheet_live as device;
 #[cfg(feature = "pipeline")]
 pub use xsheet_pipeline as pipeline;
 #[cfg(feature = "pocketsphinx")]

@@ -151,4 +151,3 @@ pub fn vocabulary() -> String {
 pub fn f32s(v: &Variable) -> Vec<f32> {
     v.to_f32().expect("floats")
 }
-
