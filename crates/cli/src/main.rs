@@ -18,7 +18,6 @@ mod audio;
 mod chat;
 mod live;
 mod models;
-mod rhubarb;
 mod say;
 mod visual;
 use audio::{EvalArgs, ProgressMode, SourceArgs};
@@ -255,7 +254,7 @@ fn main() -> ExitCode {
         .file_stem()
         .is_some_and(|s| s == "rhubarb")
     {
-        return ExitCode::from(rhubarb::main(argv0, argv.collect()));
+        return ExitCode::from(xsheet_rhubarb::cli::main(argv0, argv.collect()));
     }
     let cli = Cli::parse();
     let result = match cli.command {
@@ -273,7 +272,7 @@ fn main() -> ExitCode {
         Command::Voices => say::voices(),
         Command::Chat(args) => chat::chat(args),
         Command::Rhubarb { args } => {
-            return ExitCode::from(rhubarb::main("xsheet rhubarb".into(), args))
+            return ExitCode::from(xsheet_rhubarb::cli::main("xsheet rhubarb".into(), args))
         }
     };
     match result {

@@ -8,8 +8,8 @@
 //! layout, with Rhubarb's stderr: a human line, quiet, or the `--machineReadable` JSON events.
 //! The contract is written down in `docs/RHUBARB.md`; what xsheet does differently is there too.
 //!
-//! The command line itself is parsed by the `xsheet` binary (`xsheet rhubarb ...`, or the same
-//! binary called `rhubarb`) into [`Options`].
+//! The command line itself is parsed into [`Options`] by [`cli::main`], which the `xsheet` binary
+//! runs for `xsheet rhubarb ...` (and when it is called `rhubarb`).
 //!
 //! ```
 //! use xsheet_rhubarb::{run, ExportFormat, Options};
@@ -30,6 +30,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod cli;
 mod events;
 mod options;
 mod resources;

@@ -1,5 +1,5 @@
-//! `xsheet rhubarb ...`, and this binary called `rhubarb`: Rhubarb Lip Sync 1.14's command line,
-//! parsed as Rhubarb's TCLAP 1.2.1 parses it (docs/RHUBARB.md §1), over `xsheet_rhubarb::run`.
+//! Rhubarb Lip Sync 1.14's command line (`xsheet rhubarb ...`, and the `xsheet` binary called
+//! `rhubarb`), parsed as Rhubarb's TCLAP 1.2.1 parses it (docs/RHUBARB.md §1), over [`run`].
 //!
 //! Values follow their option (`-f json`) or share its argument after one space (`"-f json"`);
 //! `--name=value` is not an option; names are case-sensitive and enum values are not; each option
@@ -10,7 +10,7 @@ use std::ffi::OsString;
 use std::io::Write;
 use std::str::FromStr;
 
-use xsheet_rhubarb::{Console, NotAValue, Options};
+use crate::{run, Console, NotAValue, Options};
 
 /// How an option takes its value.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -288,7 +288,7 @@ fn help(program: &str) -> String {
     let mut s = format!(
         "\nxsheet's drop-in for Rhubarb Lip Sync {} (its options and output formats; the lip sync \
          is xsheet's). See docs/RHUBARB.md.\n\nShort usage:\n{}\n\nLong usage:\n\n",
-        xsheet_rhubarb::RHUBARB_VERSION,
+        crate::RHUBARB_VERSION,
         short_usage(program)
     );
     for (short, long, kind, value, what) in OPTIONS {
@@ -344,15 +344,14 @@ pub fn main(argv0: OsString, args: Vec<OsString>) -> u8 {
             0
         }
         Ok(Parsed::Version) => {
-            print!("{}", xsheet_rhubarb::version_text());
+            print!("{}", crate::version_text());
             let _ = std::io::stdout().flush();
             0
         }
         Ok(Parsed::Run(mut options)) => {
             options.command_line = std::iter::once(argv0).chain(args).collect();
             let stdout = std::io::stdout();
-            let code =
-                xsheet_rhubarb::run(&options, &mut stdout.lock(), Box::new(std::io::stderr()));
+            let code = run(&options, &mut stdout.lock(), Box::new(std::io::stderr()));
             u8::try_from(code).unwrap_or(1)
         }
         Err(Failure::Value(reason)) => fatal(&reason),
@@ -371,7 +370,7 @@ pub fn main(argv0: OsString, args: Vec<OsString>) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use xsheet_rhubarb::{ExportFormat, Level, RecognizerType};
+    use crate::{ExportFormat, Level, RecognizerType};
 
     fn run(args: &[&str]) -> Result<Parsed, Failure> {
         parse(&args.iter().map(|s| s.to_string()).collect::<Vec<_>>())
