@@ -84,183 +84,218 @@ fn enum_value<T: FromStr<Err = NotAValue>>(given: Option<String>) -> Result<Opti
 
 /// Parses Rhubarb's arguments (without the program name).
 fn parse(args: &[String]) -> Result<Parsed, Failure> {
-    let mut values: Vec<Option<String>> = vec![None; OPTIONS.len()];
-    let mut switches = vec![false; OPTIONS.len()];
-    let mut input: Option<String> = None;
+    let mut given = Given::default();
     let mut rest = false;
-    let mut i = 0;
-    while i < args.len() {
-        let arg = &args[i];
-        i += 1;
+    let mut args = args.iter();
+    while let Some(arg) = args.next() {
         if rest {
-            input.get_or_insert_with(|| arg.clone());
+            given.input.get_or_insert_with(|| arg.clone());
             continue;
         }
         if arg == "--" || arg == "--ignore_rest" {
             rest = true;
             continue;
         }
+        if let Some(stop) = given.take(arg, &mut args)? {
+            return Ok(stop);
+        }
+    }
+    given.options().map(|o| Parsed::Run(Box::new(o)))
+}
+
+/// TCLAP's id of the option at `k` in [`OPTIONS`].
+fn id_of(k: usize) -> String {
+    id(OPTIONS[k].0, OPTIONS[k].1)
+}
+
+/// Where the option of this long name is in [`OPTIONS`].
+fn index(long: &str) -> Option<usize> {
+    OPTIONS.iter().position(|o| o.1 == long)
+}
+
+/// Where the option `flag` (`--long` or `-s`) is in [`OPTIONS`].
+fn find(flag: &str) -> Option<usize> {
+    if let Some(long) = flag.strip_prefix("--") {
+        index(long)
+    } else if let Some(short) = flag.strip_prefix('-').filter(|s| s.chars().count() == 1) {
+        OPTIONS
+            .iter()
+            .position(|o| o.0.is_some_and(|c| short.starts_with(c)))
+    } else {
+        None
+    }
+}
+
+/// Combined single-letter switches (`-qh`): where each is in [`OPTIONS`], when all are switches.
+fn combined_switches(flag: &str) -> Option<Vec<usize>> {
+    if flag.len() <= 2 || flag.starts_with("--") {
+        return None;
+    }
+    flag.strip_prefix('-')?
+        .chars()
+        .map(|c| {
+            OPTIONS
+                .iter()
+                .position(|o| o.0 == Some(c) && o.2 == Kind::Switch)
+        })
+        .collect()
+}
+
+/// What the arguments gave, by [`OPTIONS`] index, before it is read into [`Options`].
+struct Given {
+    values: Vec<Option<String>>,
+    switches: Vec<bool>,
+    input: Option<String>,
+}
+
+impl Default for Given {
+    fn default() -> Self {
+        Given {
+            values: vec![None; OPTIONS.len()],
+            switches: vec![false; OPTIONS.len()],
+            input: None,
+        }
+    }
+}
+
+impl Given {
+    /// Takes one argument `arg`, and the one after it from `next` when it is an option's value.
+    /// `Some` when it asks for help or the version, which end the parse.
+    fn take(
+        &mut self,
+        arg: &str,
+        next: &mut std::slice::Iter<'_, String>,
+    ) -> Result<Option<Parsed>, Failure> {
         // "flag value" in one argument: the part before the first space names the option.
         let (flag, inline) = match arg.split_once(' ') {
             Some((f, v)) if f.starts_with('-') => (f, Some(v.to_string())),
-            _ => (arg.as_str(), None),
+            _ => (arg, None),
         };
-        let found = if let Some(long) = flag.strip_prefix("--") {
-            OPTIONS.iter().position(|o| o.1 == long)
-        } else if let Some(short) = flag.strip_prefix('-').filter(|s| s.chars().count() == 1) {
-            OPTIONS
-                .iter()
-                .position(|o| o.0.is_some_and(|c| short.starts_with(c)))
-        } else {
-            None
-        };
-        // Combined single-letter switches: -qh.
-        if found.is_none() && inline.is_none() && flag.len() > 2 && !flag.starts_with("--") {
-            if let Some(letters) = flag.strip_prefix('-') {
-                let all: Option<Vec<usize>> = letters
-                    .chars()
-                    .map(|c| {
-                        OPTIONS
-                            .iter()
-                            .position(|o| o.0 == Some(c) && o.2 == Kind::Switch)
-                    })
-                    .collect();
-                if let Some(all) = all {
-                    for k in all {
-                        if switches[k] {
-                            return Err(parse_error(
-                                id(OPTIONS[k].0, OPTIONS[k].1),
-                                "Argument already set!",
-                            ));
-                        }
-                        switches[k] = true;
-                        if matches!(OPTIONS[k].1, "help" | "version") {
-                            return Ok(if OPTIONS[k].1 == "help" {
-                                Parsed::Help
-                            } else {
-                                Parsed::Version
-                            });
-                        }
+        let found = find(flag);
+        if found.is_none() && inline.is_none() {
+            if let Some(all) = combined_switches(flag) {
+                for k in all {
+                    if let Some(stop) = self.switch_on(k)? {
+                        return Ok(Some(stop));
                     }
-                    continue;
                 }
+                return Ok(None);
             }
         }
         let Some(k) = found.filter(|&k| inline.is_none() || OPTIONS[k].2 == Kind::Value) else {
-            if input.is_none() {
-                input = Some(arg.clone());
-                continue;
+            if self.input.is_none() {
+                self.input = Some(arg.to_string());
+                return Ok(None);
             }
-            return Err(parse_error(arg.clone(), "Couldn't find match for argument"));
+            return Err(parse_error(arg, "Couldn't find match for argument"));
         };
-        let (short, long, kind, _, _) = OPTIONS[k];
-        match kind {
-            Kind::Switch => {
-                if switches[k] {
-                    return Err(parse_error(id(short, long), "Argument already set!"));
-                }
-                switches[k] = true;
-                match long {
-                    "help" => return Ok(Parsed::Help),
-                    "version" => return Ok(Parsed::Version),
-                    _ => {}
-                }
-            }
+        match OPTIONS[k].2 {
+            Kind::Switch => self.switch_on(k),
             Kind::Value => {
-                if values[k].is_some() {
-                    return Err(parse_error(id(short, long), "Argument already set!"));
-                }
                 let value = match inline {
                     Some(v) => v,
-                    None => {
-                        let Some(v) = args.get(i) else {
-                            return Err(parse_error(
-                                id(short, long),
-                                "Missing a value for this argument!",
-                            ));
-                        };
-                        i += 1;
-                        v.clone()
-                    }
+                    None => next.next().cloned().ok_or_else(|| {
+                        parse_error(id_of(k), "Missing a value for this argument!")
+                    })?,
                 };
-                values[k] = Some(value);
+                self.set_value(k, value)?;
+                Ok(None)
             }
         }
     }
-    let Some(input) = input else {
-        return Err(parse_error(" ", "Required argument missing: inputFile"));
-    };
-    let value = |long: &str| {
-        OPTIONS
-            .iter()
-            .position(|o| o.1 == long)
-            .and_then(|k| values[k].clone())
-    };
-    let switch = |long: &str| {
-        OPTIONS
-            .iter()
-            .position(|o| o.1 == long)
-            .is_some_and(|k| switches[k])
-    };
-    // An empty value leaves the default (TCLAP reads nothing from it).
-    let given = |long: &str| value(long).filter(|v| !v.is_empty());
-    let number = |long: &str, short: Option<char>| -> Result<Option<f64>, Failure> {
-        given(long)
+
+    /// Sets the switch at `k`; `Some` for `--help` and `--version`.
+    fn switch_on(&mut self, k: usize) -> Result<Option<Parsed>, Failure> {
+        if self.switches[k] {
+            return Err(parse_error(id_of(k), "Argument already set!"));
+        }
+        self.switches[k] = true;
+        Ok(match OPTIONS[k].1 {
+            "help" => Some(Parsed::Help),
+            "version" => Some(Parsed::Version),
+            _ => None,
+        })
+    }
+
+    fn set_value(&mut self, k: usize, value: String) -> Result<(), Failure> {
+        if self.values[k].is_some() {
+            return Err(parse_error(id_of(k), "Argument already set!"));
+        }
+        self.values[k] = Some(value);
+        Ok(())
+    }
+
+    fn value(&self, long: &str) -> Option<String> {
+        index(long).and_then(|k| self.values[k].clone())
+    }
+
+    fn switch(&self, long: &str) -> bool {
+        index(long).is_some_and(|k| self.switches[k])
+    }
+
+    /// The value of `long`, unless it is empty: an empty value leaves the default (TCLAP reads
+    /// nothing from it).
+    fn given(&self, long: &str) -> Option<String> {
+        self.value(long).filter(|v| !v.is_empty())
+    }
+
+    /// A number option's value, when given.
+    fn number<T: FromStr>(&self, long: &str) -> Result<Option<T>, Failure> {
+        self.given(long)
             .map(|v| {
-                v.trim().parse::<f64>().map_err(|_| {
+                v.trim().parse::<T>().map_err(|_| {
                     parse_error(
-                        id(short, long),
+                        index(long).map_or_else(|| id(None, long), id_of),
                         format!("Couldn't read argument value from string '{v}'"),
                     )
                 })
             })
             .transpose()
-    };
-    let mut options = Options {
-        input,
-        ..Options::default()
-    };
-    if let Some(v) = enum_value(given("exportFormat"))? {
-        options.format = v;
     }
-    if let Some(v) = enum_value(given("recognizer"))? {
-        options.recognizer = v;
+
+    /// The options, over Rhubarb's defaults.
+    fn options(self) -> Result<Options, Failure> {
+        let Some(input) = self.input.clone() else {
+            return Err(parse_error(" ", "Required argument missing: inputFile"));
+        };
+        let mut options = Options {
+            input,
+            ..Options::default()
+        };
+        if let Some(v) = enum_value(self.given("exportFormat"))? {
+            options.format = v;
+        }
+        if let Some(v) = enum_value(self.given("recognizer"))? {
+            options.recognizer = v;
+        }
+        if let Some(v) = enum_value(self.given("consoleLevel"))? {
+            options.console_level = v;
+        }
+        if let Some(v) = enum_value(self.given("logLevel"))? {
+            options.log_level = v;
+        }
+        if let Some(fps) = self.number("datFrameRate")? {
+            options.dat_frame_rate = fps;
+        }
+        options.threads = self.number("threads")?;
+        // Unlike the others, an empty --extendedShapes is a value: no extended shapes.
+        if let Some(v) = self.value("extendedShapes") {
+            options.extended_shapes = v;
+        }
+        options.output = self.value("output");
+        options.dialog_file = self.value("dialogFile");
+        options.log_file = self.value("logFile");
+        options.dat_use_preston_blair = self.switch("datUsePrestonBlair");
+        // Rhubarb checks quiet first: -q wins over --machineReadable.
+        options.console = if self.switch("quiet") {
+            Console::Quiet
+        } else if self.switch("machineReadable") {
+            Console::MachineReadable
+        } else {
+            Console::Nice
+        };
+        Ok(options)
     }
-    if let Some(v) = enum_value(given("consoleLevel"))? {
-        options.console_level = v;
-    }
-    if let Some(v) = enum_value(given("logLevel"))? {
-        options.log_level = v;
-    }
-    if let Some(fps) = number("datFrameRate", None)? {
-        options.dat_frame_rate = fps;
-    }
-    if let Some(v) = given("threads") {
-        let t = v.trim().parse::<i64>().map_err(|_| {
-            parse_error(
-                id(None, "threads"),
-                format!("Couldn't read argument value from string '{v}'"),
-            )
-        })?;
-        options.threads = Some(t);
-    }
-    // Unlike the others, an empty --extendedShapes is a value: no extended shapes.
-    if let Some(v) = value("extendedShapes") {
-        options.extended_shapes = v;
-    }
-    options.output = value("output");
-    options.dialog_file = value("dialogFile");
-    options.log_file = value("logFile");
-    options.dat_use_preston_blair = switch("datUsePrestonBlair");
-    // Rhubarb checks quiet first: -q wins over --machineReadable.
-    options.console = if switch("quiet") {
-        Console::Quiet
-    } else if switch("machineReadable") {
-        Console::MachineReadable
-    } else {
-        Console::Nice
-    };
-    Ok(Parsed::Run(Box::new(options)))
 }
 
 fn short_usage(program: &str) -> String {
