@@ -1,6 +1,5 @@
 //! `xsheet`: keyframe lip-sync from phoneme cuts to frames.
 
-use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -509,9 +508,7 @@ fn output_name(audio: &Path, ext: &str) -> Result<PathBuf> {
 }
 
 /// Writes to a file (through a temporary file renamed into place, so that a failed run leaves
-/// no half-written output) or to standard output. A symbolic link is written through (the file
-/// it points to is replaced, the link stays); something that is not a regular file, such as
-/// `/dev/null` or a FIFO, is written directly, never replaced.
+/// no half-written output: `xsheet_core::fs::write_atomic`) or to standard output.
 fn write_output(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
     if path.as_os_str() == "-" {
         let stdout = io::stdout();
@@ -520,47 +517,6 @@ fn write_output(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()>) -
         out.flush()?;
         return Ok(());
     }
-    let is_link = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
-    let target = if is_link {
-        std::fs::canonicalize(path)
-            .with_context(|| format!("{} is a link to nowhere", path.display()))?
-    } else {
-        path.to_path_buf()
-    };
-    let existing = std::fs::metadata(&target).ok();
-    if existing.as_ref().is_some_and(|m| !m.is_file()) {
-        if existing.as_ref().is_some_and(std::fs::Metadata::is_dir) {
-            bail!("{} is a folder", path.display());
-        }
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .open(&target)
-            .with_context(|| format!("cannot open {}", path.display()))?;
-        let mut out = BufWriter::new(file);
-        return write(&mut out)
-            .and_then(|()| out.flush().map_err(Into::into))
-            .with_context(|| format!("cannot write {}", path.display()));
-    }
-    let file_name = target
-        .file_name()
-        .with_context(|| format!("{} is not a file name", path.display()))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(file_name);
-    tmp_name.push(".partial");
-    let tmp = target.with_file_name(tmp_name);
-    let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-    if let Some(m) = &existing {
-        // The new file keeps the old one's permissions.
-        let _ = std::fs::set_permissions(&tmp, m.permissions());
-    }
-    let mut out = BufWriter::new(file);
-    let result = write(&mut out).and_then(|()| out.flush().map_err(Into::into));
-    drop(out);
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e.context(format!("cannot write {}", path.display())));
-    }
-    std::fs::rename(&tmp, &target)
-        .with_context(|| format!("cannot move {} to {}", tmp.display(), target.display()))?;
+    xsheet::core::fs::write_atomic(path, |w| write(w).map_err(io::Error::other))?;
     Ok(())
 }

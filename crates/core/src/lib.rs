@@ -6,6 +6,7 @@
 pub mod cut;
 pub mod error;
 pub mod frame;
+pub mod fs;
 pub mod keymap;
 pub mod models;
 pub mod phone;

@@ -2,9 +2,10 @@
 //! `failure` — in Rhubarb's order (`rhubarb/src/rhubarb/main.cpp`).
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
 
+use xsheet_core::fs::{write_atomic, AtomicError};
 use xsheet_export::rhubarb::{self as cues_of, dat, json, tsv, xml, ShapeSet};
 use xsheet_pipeline::{EarsOptions, Job, Progress, RecognizerChoice, SyncOptions, Syncer};
 
@@ -95,41 +96,28 @@ fn read_dialog(path: &str) -> Result<String, String> {
         .map_err(|_| format!("Error reading file {path}.\nFile encoding is not ASCII or UTF-8."))
 }
 
-/// Writes the result to `path` through a temporary file beside it, renamed into place, so that a
-/// program polling for the file (the Godot 3 plugin does) never reads half of it.
-/// Writes `-o`'s file through a temporary file beside it, renamed into place, so that a failed
-/// run leaves the old file whole. A link is written through (its target replaced), and
-/// something there that is not a regular file (`/dev/stdout`, a FIFO, a device) is written
+/// Writes `-o`'s file with [`write_atomic`]: through a temporary file beside it, renamed into
+/// place, so that a failed run leaves the old file whole and a program polling for the file (the
+/// Godot 3 plugin does) never reads half of it. A link is written through (its target replaced),
+/// and something there that is not a regular file (`/dev/stdout`, a FIFO, a device) is written
 /// into as Rhubarb writes it, never replaced.
 fn write_file(path: &str, bytes: &[u8]) -> Result<(), String> {
-    let mut target = PathBuf::from(path);
-    if std::fs::symlink_metadata(&target).is_ok_and(|m| m.file_type().is_symlink()) {
-        target = std::fs::canonicalize(&target)
-            .map_err(|e| format!("Could not write {path}: it is a link to nowhere.\n{e}"))?;
-    }
-    if let Ok(m) = std::fs::metadata(&target) {
-        if m.is_dir() {
-            return Err(format!("Could not write {path}: it is a folder."));
+    write_atomic(path, |w| w.write_all(bytes)).map_err(|e| match e {
+        AtomicError::Link { source, .. } => {
+            format!("Could not write {path}: it is a link to nowhere.\n{source}")
         }
-        if !m.is_file() {
-            return std::fs::OpenOptions::new()
-                .write(true)
-                .open(&target)
-                .and_then(|mut f| std::io::Write::write_all(&mut f, bytes))
-                .map_err(|e| format!("Could not write {path}.\n{e}"));
-        }
-    }
-    let name = target
-        .file_name()
-        .ok_or_else(|| format!("{path} is not a file name."))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(".partial");
-    let tmp = target.with_file_name(tmp_name);
-    std::fs::write(&tmp, bytes).map_err(|e| format!("Could not write {}.\n{e}", tmp.display()))?;
-    std::fs::rename(&tmp, &target).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("Could not write {path}.\n{e}")
+        AtomicError::Folder { .. } => format!("Could not write {path}: it is a folder."),
+        AtomicError::NoFileName { .. } => format!("{path} is not a file name."),
+        AtomicError::Create { temp, source, .. }
+        | AtomicError::Write {
+            temp: Some(temp),
+            source,
+            ..
+        } => format!("Could not write {}.\n{source}", temp.display()),
+        AtomicError::Open { source, .. }
+        | AtomicError::Write { source, .. }
+        | AtomicError::Rename { source, .. } => format!("Could not write {path}.\n{source}"),
+        other => format!("Could not write {path}.\n{other}"),
     })
 }
 
