@@ -222,7 +222,11 @@ fn some_rows_encode_as_the_whole_window_does() {
             let part = encoder
                 .encode_rows(&mel, layers, keep.clone())
                 .expect("encode rows");
-            assert_eq!(part, &whole[keep.start * n..keep.end * n], "{layers} {keep:?}");
+            assert_eq!(
+                part,
+                &whole[keep.start * n..keep.end * n],
+                "{layers} {keep:?}"
+            );
         }
     }
     assert!(encoder.encode_rows(&mel, 2, 30..33).is_err());
