@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, ValueEnum};
 
 use xsheet::rules::Config;
@@ -253,22 +254,15 @@ pub struct EvalArgs {
     #[command(flatten)]
     pub ears: EarsArgs,
     /// Score only with the transcript (alignment), or only without (recognition).
-    #[arg(long, value_enum, default_value = "both")]
-    pub mode: EvalMode,
+    #[arg(
+        long,
+        default_value = "both",
+        value_parser = PossibleValuesParser::new(Conditions::NAMES).try_map(|s| s.parse::<Conditions>())
+    )]
+    pub mode: Conditions,
     /// Also write the scores as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-}
-
-/// Which conditions `xsheet eval` scores.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum EvalMode {
-    /// With and without the transcript.
-    Both,
-    /// With the transcript.
-    Align,
-    /// Without.
-    Recognize,
 }
 
 /// Scores alignment and recognition against hand labels (the library's evaluation), and
@@ -282,12 +276,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         external: None,
         external_format: None,
     };
-    let conditions = match args.mode {
-        EvalMode::Both => Conditions::Both,
-        EvalMode::Align => Conditions::Align,
-        EvalMode::Recognize => Conditions::Recognize,
-    };
-    let reports = xsheet_pipeline::eval::evaluate(&args.corpus, &source.options()?, conditions)?;
+    let reports = xsheet_pipeline::eval::evaluate(&args.corpus, &source.options()?, args.mode)?;
     let mut json = Vec::new();
     for report in &reports {
         for n in &report.notices {

@@ -6,12 +6,12 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{bail, Result};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, ValueEnum};
 
 use xsheet_live::{LiveConfig, MonitorConfig, Reconnect};
 use xsheet_pipeline::live::{
-    bench, Config, Fallback, LiveFrame, LiveOptions, LiveRecognizer, LiveSource, Provenance,
-    Session,
+    bench, Config, Fallback, LiveFrame, LiveOptions, LiveRecognizer, LiveSource, Session,
 };
 
 /// `xsheet live` arguments.
@@ -27,8 +27,12 @@ pub struct LiveArgs {
     #[arg(long, default_value_t = 150.0)]
     pub delay_ms: f64,
     /// What to show where nothing is known yet: hold the last mouth, or go to rest.
-    #[arg(long, value_enum, default_value = "hold")]
-    pub fallback: FallbackArg,
+    #[arg(
+        long,
+        default_value = "hold",
+        value_parser = PossibleValuesParser::new(Fallback::NAMES).try_map(|s| s.parse::<Fallback>())
+    )]
+    pub fallback: Fallback,
     /// Frames per second.
     #[arg(long, default_value_t = 30.0)]
     pub fps: f64,
@@ -94,24 +98,12 @@ pub enum FormatArg {
     F32,
 }
 
-/// `--fallback`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum FallbackArg {
-    /// Hold the last key.
-    Hold,
-    /// Go to rest.
-    Rest,
-}
-
 /// Runs the live pipeline.
 pub fn live(args: LiveArgs) -> Result<()> {
     let delay = args.delay_ms / 1000.0;
     let config = Config::at_fps(args.fps);
     config.validate()?;
-    let fallback = match args.fallback {
-        FallbackArg::Hold => Fallback::Hold,
-        FallbackArg::Rest => Fallback::Rest,
-    };
+    let fallback = args.fallback;
     if let Some(s) = args.seconds {
         if !(s.is_finite() && s > 0.0) {
             bail!("--seconds {s}: give a positive number of seconds");
@@ -254,17 +246,8 @@ fn frame_line(lf: &LiveFrame, fps: f64) -> serde_json::Value {
         "eyes": f.eyes.name(),
         "emotion": f.emotion.map(|e| e.name()),
         "latency_ms": lf.latency_ms.map(|l| (l * 10.0).round() / 10.0),
-        "provenance": provenance_name(lf.provenance),
+        "provenance": lf.provenance.name(),
     })
-}
-
-/// The provenance as the JSON lines write it.
-pub fn provenance_name(how: Provenance) -> &'static str {
-    match how {
-        Provenance::Final => "final",
-        Provenance::Provisional => "provisional",
-        Provenance::Fallback => "fallback",
-    }
 }
 
 /// `xsheet bench latency` arguments.

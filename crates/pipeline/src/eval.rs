@@ -5,6 +5,7 @@
 //! the utterances in proportion to their length.
 
 use std::path::Path;
+use std::str::FromStr;
 use std::time::Instant;
 
 use xsheet_core::{Cuts, Error};
@@ -22,6 +23,37 @@ pub enum Conditions {
     Align,
     /// Without (recognition).
     Recognize,
+}
+
+impl Conditions {
+    /// Every choice's name ([`Conditions::name`]), as `xsheet eval --mode` takes them.
+    pub const NAMES: &'static [&'static str] = &["both", "align", "recognize"];
+
+    /// Its name: `both`, `align` or `recognize`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Conditions::Both => "both",
+            Conditions::Align => "align",
+            Conditions::Recognize => "recognize",
+        }
+    }
+}
+
+impl FromStr for Conditions {
+    type Err = Error;
+
+    /// The conditions by their name ([`Conditions::NAMES`]).
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "both" => Ok(Conditions::Both),
+            "align" => Ok(Conditions::Align),
+            "recognize" => Ok(Conditions::Recognize),
+            _ => Err(Error::Config(format!(
+                "unknown mode '{s}' (known: {})",
+                Conditions::NAMES.join(", ")
+            ))),
+        }
+    }
 }
 
 /// The scores of one condition.
@@ -123,4 +155,22 @@ pub fn evaluate(
         });
     }
     Ok(reports)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn conditions_are_read_by_their_names() {
+        for name in Conditions::NAMES {
+            let c: Conditions = name.parse().expect("a name");
+            assert_eq!(c.name(), *name);
+        }
+        let e = "all".parse::<Conditions>().expect_err("no such mode");
+        assert_eq!(
+            e.to_string(),
+            "unknown mode 'all' (known: both, align, recognize)"
+        );
+    }
 }

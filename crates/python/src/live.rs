@@ -10,7 +10,7 @@ use pyo3::types::PyDict;
 
 use xsheet_core::Error;
 use xsheet_pipeline::live::{
-    Fallback, LiveFrame, LiveOptions, LiveRecognizer, LiveSource, Provenance, Session,
+    Fallback, LiveFrame, LiveOptions, LiveRecognizer, LiveSource, Session,
 };
 
 use crate::errors::{self, detached};
@@ -49,20 +49,12 @@ impl PyLiveFrame {
     }
 }
 
-fn provenance(p: Provenance) -> &'static str {
-    match p {
-        Provenance::Final => "final",
-        Provenance::Provisional => "provisional",
-        _ => "fallback",
-    }
-}
-
 fn live_frame(f: &LiveFrame, fps: f64) -> PyLiveFrame {
     PyLiveFrame {
         frame: PyFrame::new(&f.frame, fps),
         index: f.frame.index,
         time: f.time(fps),
-        provenance: provenance(f.provenance).to_string(),
+        provenance: f.provenance.name().to_string(),
         latency_ms: f.latency_ms,
     }
 }
@@ -240,15 +232,7 @@ fn live(
             ))
         }
     };
-    let fallback = match fallback {
-        "hold" => Fallback::Hold,
-        "rest" => Fallback::Rest,
-        other => {
-            return Err(errors::config(format!(
-                "unknown fallback '{other}' (known: hold, rest)"
-            )))
-        }
-    };
+    let fallback = fallback.parse::<Fallback>().map_err(errors::to_py)?;
     let options = LiveOptions {
         source,
         config: types::config(fps, rounding, rules)?,

@@ -13,6 +13,7 @@
 //! The delay added is [`DelayedStream::output_delay`], as rubato's `output_delay()` reports its own.
 
 use std::collections::VecDeque;
+use std::str::FromStr;
 
 use xsheet_core::{Error, Eyes, Frame, Key, Phone, PhoneCut, WordCut};
 
@@ -29,6 +30,35 @@ pub enum Fallback {
     Rest,
 }
 
+impl Fallback {
+    /// Every fallback's name ([`Fallback::name`]), as `--fallback` and `fallback=` take them.
+    pub const NAMES: &'static [&'static str] = &["hold", "rest"];
+
+    /// Its name: `hold` or `rest`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fallback::Hold => "hold",
+            Fallback::Rest => "rest",
+        }
+    }
+}
+
+impl FromStr for Fallback {
+    type Err = Error;
+
+    /// A fallback by its name ([`Fallback::NAMES`]).
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "hold" => Ok(Fallback::Hold),
+            "rest" => Ok(Fallback::Rest),
+            _ => Err(Error::Config(format!(
+                "unknown fallback '{s}' (known: {})",
+                Fallback::NAMES.join(", ")
+            ))),
+        }
+    }
+}
+
 /// How long [`Fallback::Hold`] holds before going to rest.
 pub const HOLD_LIMIT: f64 = 0.25;
 
@@ -41,6 +71,18 @@ pub enum Provenance {
     Provisional,
     /// No cut covered it by its deadline.
     Fallback,
+}
+
+impl Provenance {
+    /// Its name, as the live JSON lines and Python write it: `final`, `provisional` or
+    /// `fallback`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Provenance::Final => "final",
+            Provenance::Provisional => "provisional",
+            Provenance::Fallback => "fallback",
+        }
+    }
 }
 
 /// The engine behind a fixed delay.
@@ -293,6 +335,19 @@ mod tests {
         }
         s.finish(&mut |f, p| out.push((f, p))).expect("finish");
         out
+    }
+
+    #[test]
+    fn fallbacks_are_read_by_their_names() {
+        for name in Fallback::NAMES {
+            let f: Fallback = name.parse().expect("a name");
+            assert_eq!(f.name(), *name);
+        }
+        let e = "Hold"
+            .parse::<Fallback>()
+            .expect_err("names are lower case");
+        assert_eq!(e.to_string(), "unknown fallback 'Hold' (known: hold, rest)");
+        assert_eq!(Provenance::Provisional.name(), "provisional");
     }
 
     #[test]
