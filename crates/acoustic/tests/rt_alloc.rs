@@ -1,57 +1,17 @@
-//! The real-time path allocates nothing: a counting global allocator (the pattern of
-//! crates/live/tests/rt_alloc.rs) watches `AcousticSource::feed` — front end, network, decoder,
+//! The real-time path allocates nothing: a counting global allocator
+//! (`xsheet_test_support::alloc`) watches `AcousticSource::feed` — front end, network, decoder,
 //! committed and tentative phones — in the steady state, on real speech, in capture-sized
 //! chunks, for both random-init models (a GRU and a dilated TDNN) and the shipped model over
 //! Whisper's encoder (skipped, said, when Whisper tiny.en is not installed).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::Path;
 
 use xsheet_acoustic::{AcousticSource, DecoderConfig, Network};
 use xsheet_recognize::streaming::StreamingSource;
-
-struct Counting;
-
-thread_local! {
-    static WATCHING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn note() {
-    if WATCHING.with(Cell::get) {
-        ALLOCS.with(|a| a.set(a.get() + 1));
-    }
-}
-
-// The one unsafe item in this crate: a global allocator must be an `unsafe impl`.
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        note();
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        System.realloc(ptr, layout, new_size)
-    }
-}
+use xsheet_test_support::alloc::{count, Counting};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Runs `f` and returns how many allocations, frees and reallocations it made on this thread.
-fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {
-    ALLOCS.with(|a| a.set(0));
-    WATCHING.with(|w| w.set(true));
-    let r = f();
-    WATCHING.with(|w| w.set(false));
-    (r, ALLOCS.with(Cell::get))
-}
+static A: Counting = Counting;
 
 /// The shipped models over Whisper's encoder (its matrix products, attention, log-mel): a 1.0 s
 /// window every 80 ms, and a 640 ms one every 40 ms.

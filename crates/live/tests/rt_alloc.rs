@@ -1,11 +1,9 @@
-//! The callback paths allocate nothing: a counting global allocator watches
-//! `CaptureSink::push` for thousands of blocks, including the queue-full (overrun) case, and
-//! the monitor's `PlaybackSink::fill`, including the ring-empty (underrun) case, and
-//! `Pusher::push` (samples pushed by the caller, as `xsheet_pipeline::live::Session::push`
-//! does), including the queue-full case.
+//! The callback paths allocate nothing: a counting global allocator
+//! (`xsheet_test_support::alloc`) watches `CaptureSink::push` for thousands of blocks,
+//! including the queue-full (overrun) case, and the monitor's `PlaybackSink::fill`, including
+//! the ring-empty (underrun) case, and `Pusher::push` (samples pushed by the caller, as
+//! `xsheet_pipeline::live::Session::push` does), including the queue-full case.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::time::Instant;
 
 use std::sync::Arc;
@@ -13,48 +11,10 @@ use std::time::Duration;
 
 use crossbeam_queue::ArrayQueue;
 use xsheet_live::{CaptureSink, LiveInput, PlaybackSink, Recv};
-
-struct Counting;
-
-thread_local! {
-    static WATCHING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn note() {
-    if WATCHING.with(Cell::get) {
-        ALLOCS.with(|a| a.set(a.get() + 1));
-    }
-}
-
-// The one unsafe item in this crate: a global allocator must be an `unsafe impl`.
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        note();
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        System.realloc(ptr, layout, new_size)
-    }
-}
+use xsheet_test_support::alloc::{count, Counting};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Runs `f` and returns how many allocations, frees and reallocations it made on this thread.
-fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {
-    ALLOCS.with(|a| a.set(0));
-    WATCHING.with(|w| w.set(true));
-    let r = f();
-    WATCHING.with(|w| w.set(false));
-    (r, ALLOCS.with(Cell::get))
-}
+static A: Counting = Counting;
 
 #[test]
 fn the_counter_counts() {

@@ -1,0 +1,3 @@
+//! What xsheet's tests share. Dev-only: no crate depends on it outside `[dev-dependencies]`.
+
+pub mod alloc;
