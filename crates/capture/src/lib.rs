@@ -5,9 +5,10 @@
 //! - **Ogg Vorbis** (`.ogg`, as Rhubarb's integrations hand over) is told from WAV by its first
 //!   bytes (`OggS`, `RIFF`), whatever the file is called, and decoded in pure Rust by symphonia's
 //!   Ogg demuxer and Vorbis decoder, gapless (the encoder's priming and padding are trimmed, so
-//!   the length is the encoded one), then averaged and resampled like a WAV. Every reader of
-//!   files here ([`WavSource`], [`read_all_16k`]) takes both; anything else is refused with an
-//!   error that says what it starts with.
+//!   the length is the encoded one), then averaged and resampled like a WAV. Every reader here
+//!   ([`WavSource`], [`read_all_16k`], [`read_bytes_16k`] for a file in memory) takes both;
+//!   anything else is refused with an error that says what it starts with.
+//! - **Writing**: [`encode_wav_16bit`] gives 16-bit mono samples as a WAV file in memory.
 //! - **Formats**: 8-, 16-, 24- and 32-bit integer PCM and 32-bit float, plain or
 //!   WAVE_FORMAT_EXTENSIBLE (valid bits fewer than the container, such as 20 bits in 24 or 24 in
 //!   32, are left-justified as the format says), any sample rate from [`MIN_RATE`] to
@@ -61,15 +62,17 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod encode;
 mod header;
 mod level;
 mod ogg;
 mod resample;
 mod source;
 
+pub use encode::encode_wav_16bit;
 pub use level::{is_silent, peak, peak_dbfs, to_i16, SILENCE_DBFS};
 pub use resample::{Resampler16k, DEFAULT_CHUNK};
-pub use source::{read_all_16k, Audio, Container, WavInfo, WavSource, READ_FRAMES};
+pub use source::{read_all_16k, read_bytes_16k, Audio, Container, WavInfo, WavSource, READ_FRAMES};
 
 /// The rate everything comes out at, in Hz.
 pub const TARGET_RATE: u32 = 16_000;

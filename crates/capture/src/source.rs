@@ -169,7 +169,16 @@ impl Audio {
 /// Reads a whole WAV file as 16 kHz mono. Fine for utterance-length files; for long ones, stream
 /// with [`WavSource`].
 pub fn read_all_16k(path: impl AsRef<Path>) -> Result<Audio> {
-    let mut source = WavSource::open(path)?;
+    read_all(WavSource::open(path)?)
+}
+
+/// Reads a whole WAV or Ogg Vorbis file held in memory (a speech engine's output, an upload) as
+/// 16 kHz mono; `name` is what errors and warnings call it.
+pub fn read_bytes_16k(bytes: Vec<u8>, name: impl Into<PathBuf>) -> Result<Audio> {
+    read_all(WavSource::from_reader(Cursor::new(bytes), name)?)
+}
+
+fn read_all(mut source: WavSource) -> Result<Audio> {
     let len = usize::try_from(source.info().output_len()).unwrap_or(usize::MAX);
     // A WAV's length is bounded by its bytes; an Ogg file's comes from a granule position that
     // a damaged file can make huge, so for it the room reserved is at most ten minutes.

@@ -4,7 +4,6 @@
 //! blocks on them.
 
 use std::collections::HashMap;
-use std::io::Cursor;
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -198,14 +197,11 @@ fn run(
             (speech.samples, speech.cuts, words, speech.warnings)
         }
         Work::Voice { wav, transcript } => {
-            let mut source =
-                xsheet_capture::WavSource::from_reader(Cursor::new(wav), "the voice message")
-                    .map_err(|e| e.to_string())?;
+            let audio = xsheet_capture::read_bytes_16k(wav, "the voice message")
+                .map_err(|e| e.to_string())?;
             let mut warnings: Vec<String> =
-                source.warnings().iter().map(ToString::to_string).collect();
-            let mut f32s = Vec::new();
-            while source.read_chunk(&mut f32s).map_err(|e| e.to_string())? > 0 {}
-            let samples = xsheet_capture::to_i16(&f32s);
+                audio.warnings().iter().map(ToString::to_string).collect();
+            let samples = audio.to_i16();
             if syncer.is_none() {
                 let s = Syncer::new(&SyncOptions {
                     ears: ears.clone(),
@@ -263,20 +259,8 @@ fn with_tail(mut cuts: Cuts) -> Cuts {
 
 /// 16 kHz 16-bit mono samples as a WAV file.
 fn wav_bytes(samples: &[i16]) -> Result<Vec<u8>, String> {
-    let spec = hound::WavSpec {
-        channels: 1,
-        sample_rate: 16_000,
-        bits_per_sample: 16,
-        sample_format: hound::SampleFormat::Int,
-    };
-    let mut out = Cursor::new(Vec::with_capacity(44 + samples.len() * 2));
-    let err = |e: hound::Error| format!("cannot write the speech as WAV: {e}");
-    let mut w = hound::WavWriter::new(&mut out, spec).map_err(err)?;
-    for &s in samples {
-        w.write_sample(s).map_err(err)?;
-    }
-    w.finalize().map_err(err)?;
-    Ok(out.into_inner())
+    xsheet_capture::encode_wav_16bit(samples, 16_000)
+        .map_err(|e| format!("cannot write the speech as WAV: {e}"))
 }
 
 #[cfg(test)]

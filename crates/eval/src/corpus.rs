@@ -19,7 +19,7 @@ use xsheet_core::{Cuts, Error, Location, Result, WordCut, TIME_EPSILON};
 use xsheet_cuts::timit::Timit;
 use xsheet_cuts::{CutReader, ReadOptions};
 
-use crate::wav::{wav_info, WavInfo};
+use xsheet_capture::{WavInfo, WavSource};
 
 /// The name of the optional list of utterances.
 pub const MANIFEST: &str = "MANIFEST.tsv";
@@ -58,7 +58,7 @@ pub struct Reference {
     pub cuts: Cuts,
     /// The prompt text, without TIMIT's leading sample numbers.
     pub transcript: String,
-    /// The audio's header.
+    /// The audio's header (read by `xsheet_capture`, as every recording is).
     pub wav: WavInfo,
 }
 
@@ -287,7 +287,7 @@ impl Utterance {
 
     /// The audio's header (its length is the real-time factor's denominator).
     pub fn wav_info(&self) -> Result<WavInfo> {
-        wav_info(&self.wav)
+        Ok(WavSource::open(&self.wav)?.info().clone())
     }
 
     /// Phones with words, the transcript and the audio's header, all at once.
@@ -369,7 +369,7 @@ mod tests {
         assert!((r.cuts.phones[1].start - 0.1).abs() < 1e-12);
         assert_eq!(r.cuts.words.len(), 1);
         assert_eq!(r.transcript, "Bee.");
-        assert!((r.wav.seconds() - 0.25).abs() < 1e-12);
+        assert!((r.wav.duration_secs() - 0.25).abs() < 1e-12);
         let _ = std::fs::remove_dir_all(dir);
     }
 

@@ -37,7 +37,6 @@
 pub mod corpus;
 pub mod metrics;
 pub mod scores;
-pub mod wav;
 
 pub use corpus::{Corpus, Reference, Utterance};
 pub use metrics::{
@@ -45,4 +44,3 @@ pub use metrics::{
     phone_errors_with, BoundaryCounts, Folding, KeyframeCounts, PhoneErrors,
 };
 pub use scores::{score, Counts, Scores, Timing, UtteranceScore};
-pub use wav::{wav_info, WavInfo};

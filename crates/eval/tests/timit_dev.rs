@@ -44,7 +44,7 @@ fn score_all(
     let mut scores = Scores::new();
     for (u, r) in refs {
         let timing = Timing {
-            audio_seconds: r.wav.seconds(),
+            audio_seconds: r.wav.duration_secs(),
             processing_seconds: 0.0,
         };
         let hyp = make(&r.cuts.phones);
@@ -63,7 +63,7 @@ fn corpus_loads_through_the_timit_reader() {
         refs.iter().map(|(u, _)| u.speaker.as_str()).collect();
     assert_eq!(speakers.len(), 8);
     assert!(speakers.contains("dr1-fvmh0"));
-    let audio: f64 = refs.iter().map(|(_, r)| r.wav.seconds()).sum();
+    let audio: f64 = refs.iter().map(|(_, r)| r.wav.duration_secs()).sum();
     assert!((audio - 240.0).abs() < 5.0, "{audio} s of audio");
     for (u, r) in &refs {
         assert_eq!(r.wav.sample_rate, 16_000, "{}", u.id);
@@ -76,7 +76,11 @@ fn corpus_loads_through_the_timit_reader() {
         );
         // Seconds, not samples: the labels end near the end of the audio.
         let end = r.cuts.duration();
-        assert!((end - r.wav.seconds()).abs() < 0.05, "{}: {end}", u.id);
+        assert!(
+            (end - r.wav.duration_secs()).abs() < 0.05,
+            "{}: {end}",
+            u.id
+        );
     }
     // She had your dark suit...: h# sh iy hv ae dcl | y ...; the closure before y (no stop after
     // it) stands for its own d, and kcl before s likewise for k.

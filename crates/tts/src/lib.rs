@@ -73,21 +73,8 @@ pub struct Speech {
 impl Speech {
     /// The wave as a 16-bit mono WAV file.
     pub fn wav_bytes(&self) -> Result<Vec<u8>, Error> {
-        let spec = hound::WavSpec {
-            channels: 1,
-            sample_rate: self.rate,
-            bits_per_sample: 16,
-            sample_format: hound::SampleFormat::Int,
-        };
-        let mut out = std::io::Cursor::new(Vec::with_capacity(44 + self.samples.len() * 2));
-        let wav_error =
-            |e: hound::Error| Error::Config(format!("cannot write the speech as WAV: {e}"));
-        let mut writer = hound::WavWriter::new(&mut out, spec).map_err(wav_error)?;
-        for &s in &self.samples {
-            writer.write_sample(s).map_err(wav_error)?;
-        }
-        writer.finalize().map_err(wav_error)?;
-        Ok(out.into_inner())
+        xsheet_capture::encode_wav_16bit(&self.samples, self.rate)
+            .map_err(|e| Error::Config(format!("cannot write the speech as WAV: {e}")))
     }
 
     /// Length in seconds.
@@ -154,11 +141,9 @@ pub(crate) fn tag_words(
 
 /// The wave (any WAV) at 16 kHz mono.
 pub(crate) fn wav_to_16k(bytes: Vec<u8>, name: &str) -> Result<(Vec<i16>, Vec<String>), Error> {
-    let mut source = xsheet_capture::WavSource::from_reader(std::io::Cursor::new(bytes), name)?;
-    let warnings = source.warnings().iter().map(ToString::to_string).collect();
-    let mut samples = Vec::new();
-    while source.read_chunk(&mut samples)? > 0 {}
-    Ok((xsheet_capture::to_i16(&samples), warnings))
+    let audio = xsheet_capture::read_bytes_16k(bytes, name)?;
+    let warnings = audio.warnings().iter().map(ToString::to_string).collect();
+    Ok((audio.to_i16(), warnings))
 }
 
 /// Times the wave against the words with the offline aligner.
