@@ -1,30 +1,12 @@
-//! WAV in memory: [`encode_wav_16bit`] and [`read_bytes_16k`] (what the speech engines and the
+//! WAV in memory: `encode_wav_16bit` and `read_bytes_16k` (what the speech engines and the
 //! chat's voice messages go through), and a header read for its length alone (what
 //! `xsheet_eval`'s real-time factor takes), with the cases `xsheet_eval`'s own reader had.
 
+mod common;
+
+use common::{build_wav, TempDir, WavHeader};
 use xsheet_capture::{encode_wav_16bit, read_bytes_16k, WavSource};
 use xsheet_core::Error;
-
-/// A 16-bit mono WAV of `samples` silent samples at `rate`, with an odd-sized `LIST` chunk
-/// (padded) before the fmt chunk when `extra_chunk`.
-fn wave(rate: u32, samples: u32, extra_chunk: bool) -> Vec<u8> {
-    let mut v = Vec::new();
-    v.extend_from_slice(b"RIFF\0\0\0\0WAVE");
-    if extra_chunk {
-        v.extend_from_slice(b"LIST\x03\0\0\0abc\0");
-    }
-    v.extend_from_slice(b"fmt \x10\0\0\0");
-    v.extend_from_slice(&1u16.to_le_bytes());
-    v.extend_from_slice(&1u16.to_le_bytes());
-    v.extend_from_slice(&rate.to_le_bytes());
-    v.extend_from_slice(&(rate * 2).to_le_bytes());
-    v.extend_from_slice(&2u16.to_le_bytes());
-    v.extend_from_slice(&16u16.to_le_bytes());
-    v.extend_from_slice(b"data");
-    v.extend_from_slice(&(samples * 2).to_le_bytes());
-    v.extend(vec![0u8; samples as usize * 2]);
-    v
-}
 
 #[test]
 fn encoded_speech_reads_back_sample_for_sample() {
@@ -63,10 +45,13 @@ fn bytes_that_are_no_wav_are_errors_naming_them() {
 
 #[test]
 fn the_header_gives_rate_and_length_past_other_chunks() {
-    let dir = std::env::temp_dir().join(format!("xsheet-capture-in-memory-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let path = dir.join("ok.wav");
-    std::fs::write(&path, wave(16_000, 8_000, true)).expect("write");
+    let dir = TempDir::new("in-memory");
+    // 0.5 s of 16-bit mono, an odd-sized chunk (padded) before the data.
+    let header = WavHeader {
+        extra_chunks: b"LIST\x03\0\0\0abc\0".to_vec(),
+        ..WavHeader::default()
+    };
+    let path = dir.write("ok.wav", &build_wav(&header, &[0; 16_000]));
     let source = WavSource::open(&path).expect("opens");
     let info = source.info();
     assert_eq!(
@@ -75,12 +60,10 @@ fn the_header_gives_rate_and_length_past_other_chunks() {
     );
     assert!((info.duration_secs() - 0.5).abs() < 1e-12);
     // A data chunk before any fmt chunk, and a file that is no WAV: errors naming the file.
-    let bad = dir.join("bad.wav");
-    std::fs::write(&bad, b"RIFF\0\0\0\0WAVEdata\0\0\0\0").expect("write");
+    let bad = dir.write("bad.wav", b"RIFF\0\0\0\0WAVEdata\0\0\0\0");
     let e = WavSource::open(&bad).expect_err("no fmt");
     assert!(e.to_string().contains("bad.wav"), "{e}");
     assert!(e.to_string().contains("before any fmt chunk"), "{e}");
     std::fs::write(&bad, b"hello").expect("write");
     assert!(WavSource::open(&bad).is_err());
-    let _ = std::fs::remove_dir_all(dir);
 }
