@@ -14,8 +14,8 @@
 //! `_`, then `$`; the text is cut into sentences and clauses at its punctuation, and each
 //! clause's mark is appended (`.`, `?`, `!`; `,`, `:`, `;` and a space), one inference per
 //! sentence. The groups become xsheet's phones through the IPA phone set of `xsheet_core`
-//! ([`phoneset::lookup`]; a group with no row of its own, such as `əl`, is split into the
-//! longest pieces that have one, each keeping its characters' frames).
+//! ([`phoneset::lookup`](xsheet_core::phoneset::lookup); a group with no row of its own, such
+//! as `əl`, is split into the longest pieces that have one, each keeping its characters' frames).
 //!
 //! **Words** come from the text. eSpeak's words are not always the text's (`with the` comes out
 //! as one word, `wɪððə`; `42` as two), so each text word is also phonemised alone, and the
