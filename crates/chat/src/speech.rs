@@ -3,7 +3,6 @@
 //! wave and its frames. The async server hands them jobs through a bounded queue and never
 //! blocks on them.
 
-use std::io::Cursor;
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -199,14 +198,11 @@ fn run(
             (said, words)
         }
         Work::Voice { wav, transcript } => {
-            let mut source =
-                xsheet_capture::WavSource::from_reader(Cursor::new(wav), "the voice message")
-                    .map_err(|e| e.to_string())?;
+            let audio = xsheet_capture::read_bytes_16k(wav, "the voice message")
+                .map_err(|e| e.to_string())?;
             let mut warnings: Vec<String> =
-                source.warnings().iter().map(ToString::to_string).collect();
-            let mut f32s = Vec::new();
-            while source.read_chunk(&mut f32s).map_err(|e| e.to_string())? > 0 {}
-            let heard = xsheet_core::audio::quantize_16(&f32s);
+                audio.warnings().iter().map(ToString::to_string).collect();
+            let heard = audio.quantized();
             if syncer.is_none() {
                 let s = Syncer::new(&SyncOptions {
                     ears: ears.clone(),

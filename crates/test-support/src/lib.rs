@@ -1,3 +1,4 @@
-//! Helpers for xsheet's own tests, used only as a dev-dependency (`publish = false`).
+//! What xsheet's tests share. Dev-only: no crate depends on it outside `[dev-dependencies]`.
 
+pub mod alloc;
 pub mod devtools;
