@@ -53,7 +53,7 @@ fn two_pages_play_a_message_in_sync() {
         println!("skipped: no chromium on PATH (apt-get install chromium, or set XSHEET_CHROMIUM)");
         return;
     };
-    if let Err(e) = xsheet_tts::engine("espeak") {
+    if let Err(e) = xsheet_tts::engine("espeak", None) {
         println!("skipped: no eSpeak NG ({e}); apt-get install espeak-ng");
         return;
     }

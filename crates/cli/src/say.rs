@@ -47,7 +47,7 @@ pub fn say(args: SayArgs) -> Result<()> {
         Some(_) => Some(visual::load_avatar(&args.render.avatar)?),
         None => None,
     };
-    let mut engine = xsheet_tts::engine(&args.engine)?;
+    let mut engine = xsheet_pipeline::say::engine(&args.engine)?;
     let options = SayOptions {
         config,
         keymap: avatar.map(|a| a.keymap().clone()),

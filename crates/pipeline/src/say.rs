@@ -3,9 +3,9 @@
 //! and the chat's speech workers both go through it; rendering and playing are the caller's.
 //!
 //! ```no_run
-//! use xsheet_pipeline::say::{say, SayOptions};
+//! use xsheet_pipeline::say::{engine, say, SayOptions};
 //!
-//! let mut engine = xsheet_tts::engine("espeak")?;
+//! let mut engine = engine("espeak")?;
 //! let said = say(engine.as_mut(), "I <love> you", None, &SayOptions::default())?;
 //! assert_eq!(said.cuts.words.len(), 3);
 //! assert!(!said.animation.frames.is_empty());
@@ -20,6 +20,19 @@ use xsheet_core::{Animation, Cuts, Error, KeyMap, Phone, PhoneCut};
 use xsheet_rules::engine::EMOTION_TAIL;
 use xsheet_rules::Config;
 use xsheet_tts::{Engine, Speech};
+
+/// The speech engine of this name ([`xsheet_tts::engine`]), with PocketSphinx's aligner to time
+/// the speech of an engine that gives no timings (eSpeak NG).
+pub fn engine(name: &str) -> Result<Box<dyn Engine>, Error> {
+    xsheet_tts::engine(name, Some(sphinx_aligner))
+}
+
+/// PocketSphinx's forced aligner, as a phoneme source ([`xsheet_tts::MakeAligner`]).
+pub fn sphinx_aligner() -> Result<Box<dyn xsheet_core::PhonemeSource + Send>, Error> {
+    Ok(Box::new(xsheet_recognize::PocketSphinx::new(
+        xsheet_recognize::Recognizer::Words,
+    )?))
+}
 
 /// How the speech becomes frames.
 #[derive(Debug, Clone, Default)]
@@ -117,7 +130,7 @@ impl Say {
     pub fn engine(&mut self, name: &str) -> Result<&mut dyn Engine, Error> {
         let engine = match self.engines.entry(name.to_string()) {
             Entry::Occupied(e) => e.into_mut(),
-            Entry::Vacant(e) => e.insert(xsheet_tts::engine(name)?),
+            Entry::Vacant(e) => e.insert(engine(name)?),
         };
         Ok(engine.as_mut())
     }

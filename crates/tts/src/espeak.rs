@@ -10,22 +10,21 @@ use std::process::Command;
 use std::time::Duration;
 
 use xsheet_core::Error;
-use xsheet_recognize::PocketSphinx;
 
-use crate::{program, Engine, Speech, Timing, Voice};
+use crate::{program, Aligner, Engine, MakeAligner, Speech, Timing, Voice};
 
 /// eSpeak NG.
 pub struct Espeak {
     program: PathBuf,
-    aligner: Option<PocketSphinx>,
+    aligner: Aligner,
 }
 
 impl Espeak {
-    /// Finds `espeak-ng`; the aligner loads on first use.
-    pub fn new() -> Result<Espeak, Error> {
+    /// Finds `espeak-ng`; `aligner` times its speech (made on first use).
+    pub fn new(aligner: Option<MakeAligner>) -> Result<Espeak, Error> {
         Ok(Espeak {
             program: program::find("espeak-ng", "espeak-ng")?,
-            aligner: None,
+            aligner: Aligner::new(aligner),
         })
     }
 
@@ -121,7 +120,7 @@ impl Engine for Espeak {
         // eSpeak streams its WAV to a pipe with an open-ended length in the header, which the
         // reader calls truncated: not worth a warning here.
         warnings.retain(|w| !w.contains("truncated"));
-        let mut cuts = crate::align(&mut self.aligner, &samples, &plain)?;
+        let mut cuts = self.aligner.align("espeak-ng", &samples, &plain)?;
         crate::tag_words(&mut cuts, text, &mut warnings)?;
         Ok(Speech {
             samples,

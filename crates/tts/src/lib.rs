@@ -2,12 +2,14 @@
 //! the wave, its phone cuts and its words out.
 //!
 //! Each engine is one module with one [`Engine`]. Where the engine knows its own timings
-//! (Festival's `utt.save.segs`), the cuts are the engine's; where it does not (eSpeak NG), the
-//! offline aligner (PocketSphinx) times the wave against the words it was given, and
-//! [`Speech::timing`] says which. Engines run as programs: eSpeak NG is GPL and is never linked.
+//! (Festival's `utt.save.segs`), the cuts are the engine's; where it does not (eSpeak NG), an
+//! aligner the caller gives ([`MakeAligner`]: `xsheet-pipeline` gives PocketSphinx's) times the
+//! wave against the words, and [`Speech::timing`] says which. Engines run as programs: eSpeak NG
+//! is GPL and is never linked.
 //!
 //! ```no_run
-//! let mut engine = xsheet_tts::engine("espeak")?;
+//! # fn aligner() -> Result<Box<dyn xsheet_core::PhonemeSource + Send>, xsheet_core::Error> { todo!() }
+//! let mut engine = xsheet_tts::engine("espeak", Some(aligner))?;
 //! let speech = engine.speak("Would you like to see a <love> movie with me?", Some("en-us"))?;
 //! assert_eq!(speech.cuts.words.len(), 8);
 //! # Ok::<(), xsheet_core::Error>(())
@@ -18,7 +20,11 @@ pub mod festival;
 pub mod piper;
 mod program;
 
-use xsheet_core::{Cuts, Error};
+use xsheet_core::{Audio, Cuts, Error, PhonemeSource};
+
+/// Makes the aligner that times the wave of an engine without timings of its own (eSpeak NG)
+/// against its words: a phoneme source that aligns a transcript. Called once, when first needed.
+pub type MakeAligner = fn() -> Result<Box<dyn PhonemeSource + Send>, Error>;
 
 /// A speech engine.
 pub trait Engine: Send {
@@ -86,10 +92,11 @@ impl Speech {
 /// The engines' names, for `--engine`.
 pub const ENGINES: &[&str] = &["espeak", "festival", "piper"];
 
-/// The engine of this name.
-pub fn engine(name: &str) -> Result<Box<dyn Engine>, Error> {
+/// The engine of this name; `aligner` times the speech of an engine that gives no timings
+/// (without one, such an engine lists its voices but cannot speak).
+pub fn engine(name: &str, aligner: Option<MakeAligner>) -> Result<Box<dyn Engine>, Error> {
     match name {
-        "espeak" | "espeak-ng" => Ok(Box::new(espeak::Espeak::new()?)),
+        "espeak" | "espeak-ng" => Ok(Box::new(espeak::Espeak::new(aligner)?)),
         "festival" => Ok(Box::new(festival::Festival::new()?)),
         "piper" => Ok(Box::new(piper::Piper::new()?)),
         other => Err(Error::Config(format!(
@@ -104,7 +111,7 @@ pub fn engine(name: &str) -> Result<Box<dyn Engine>, Error> {
 pub fn voices() -> (Vec<Voice>, Vec<String>) {
     let (mut all, mut missing) = (Vec::new(), Vec::new());
     for name in ENGINES {
-        match engine(name).and_then(|e| e.voices()) {
+        match engine(name, None).and_then(|e| e.voices()) {
             Ok(v) => all.extend(v),
             Err(e) => missing.push(format!("{name}: {e}")),
         }
@@ -146,25 +153,37 @@ pub(crate) fn wav_to_16k(bytes: Vec<u8>, name: &str) -> Result<(Vec<i16>, Vec<St
     Ok((audio.to_i16(), warnings))
 }
 
-/// Times the wave against the words with the offline aligner.
-pub(crate) fn align(
-    aligner: &mut Option<xsheet_recognize::PocketSphinx>,
-    samples: &[i16],
-    text: &str,
-) -> Result<Cuts, Error> {
-    if aligner.is_none() {
-        *aligner = Some(xsheet_recognize::PocketSphinx::new(
-            xsheet_recognize::Recognizer::Words,
-        )?);
+/// An aligner, made when first needed.
+pub(crate) struct Aligner {
+    make: Option<MakeAligner>,
+    made: Option<Box<dyn PhonemeSource + Send>>,
+}
+
+impl Aligner {
+    pub(crate) fn new(make: Option<MakeAligner>) -> Aligner {
+        Aligner { make, made: None }
     }
-    let Some(sphinx) = aligner.as_mut() else {
-        return Err(Error::Recognizer("the aligner did not load".to_string()));
-    };
-    sphinx.align(
-        xsheet_recognize::Audio {
-            samples: &xsheet_core::audio::from_i16(samples),
-            path: None,
-        },
-        text,
-    )
+
+    /// Times the wave against the words, by `engine`'s aligner.
+    pub(crate) fn align(&mut self, engine: &str, samples: &[i16], text: &str) -> Result<Cuts, Error> {
+        if self.made.is_none() {
+            let Some(make) = self.make else {
+                return Err(Error::Config(format!(
+                    "{engine} gives no phone timings, and no aligner was given to time its \
+                     speech (xsheet_pipeline::say::engine gives PocketSphinx's)"
+                )));
+            };
+            self.made = Some(make()?);
+        }
+        let Some(aligner) = self.made.as_mut() else {
+            return Err(Error::Recognizer("the aligner did not load".to_string()));
+        };
+        aligner.cuts(
+            Audio {
+                samples: &xsheet_core::audio::from_i16(samples),
+                path: None,
+            },
+            Some(text),
+        )
+    }
 }

@@ -23,8 +23,15 @@ fn words_of(text: &str) -> Vec<String> {
         .collect()
 }
 
+/// PocketSphinx's aligner, as the pipeline gives it to the engines.
+fn aligner() -> Result<Box<dyn xsheet_core::PhonemeSource + Send>, xsheet_core::Error> {
+    Ok(Box::new(xsheet_recognize::PocketSphinx::new(
+        xsheet_recognize::Recognizer::Words,
+    )?))
+}
+
 fn load(name: &str) -> Option<Box<dyn Engine>> {
-    match engine(name) {
+    match engine(name, Some(aligner)) {
         Ok(e) => Some(e),
         Err(e) => {
             eprintln!("skipping {name}: {e}");

@@ -203,7 +203,7 @@ fn load_avatars(names: &[String], fps: f64) -> Result<HashMap<String, AvatarAsse
 fn offered_voices(engines: &[String]) -> Result<Vec<VoiceChoice>, ChatError> {
     let mut voices = Vec::new();
     for engine in engines {
-        match xsheet_tts::engine(engine).and_then(|e| e.voices()) {
+        match xsheet_tts::engine(engine, None).and_then(|e| e.voices()) {
             Ok(list) => voices.extend(list.into_iter().map(|v| VoiceChoice {
                 id: format!("{}/{}", v.engine, v.name),
                 engine: v.engine.to_string(),

@@ -151,7 +151,7 @@ pub fn raw_http(addr: SocketAddr, head: &str, body: &[u8]) -> (String, Duration)
 
 /// Whether eSpeak NG is installed; prints why the test is skipped when not.
 pub fn espeak_or_skip() -> bool {
-    match xsheet_tts::engine("espeak") {
+    match xsheet_tts::engine("espeak", None) {
         Ok(_) => true,
         Err(e) => {
             println!("skipped: no eSpeak NG ({e}); apt-get install espeak-ng");
