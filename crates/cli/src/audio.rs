@@ -8,10 +8,10 @@ use anyhow::{bail, Context, Result};
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, ValueEnum};
 
+use xsheet::pipeline::eval::Conditions;
+use xsheet::pipeline::{EarsOptions, Job, Progress, SyncOptions, Synced, Syncer};
 use xsheet::rules::Config;
-use xsheet_pipeline::eval::Conditions;
-use xsheet_pipeline::{EarsOptions, Job, Progress, SyncOptions, Synced, Syncer};
-use xsheet_whisper::Window;
+use xsheet::whisper::Window;
 
 /// Where phoneme cuts come from.
 #[derive(Args, Clone)]
@@ -132,7 +132,7 @@ pub fn show_progress(
     progress: ProgressMode,
 ) -> Result<Option<indicatif::ProgressBar>> {
     // The header now (a file that is no WAV fails here, before the models work).
-    let duration = xsheet_capture::WavSource::open(path)?.info().output_len() as f64 / 16_000.0;
+    let duration = xsheet::capture::WavSource::open(path)?.info().output_len() as f64 / 16_000.0;
     let show = match progress {
         ProgressMode::Auto if std::io::stderr().is_terminal() && duration > 30.0 => {
             ProgressMode::Bar
@@ -276,7 +276,7 @@ pub fn eval(args: EvalArgs) -> Result<()> {
         external: None,
         external_format: None,
     };
-    let reports = xsheet_pipeline::eval::evaluate(&args.corpus, &source.options()?, args.mode)?;
+    let reports = xsheet::pipeline::eval::evaluate(&args.corpus, &source.options()?, args.mode)?;
     let mut json = Vec::new();
     for report in &reports {
         for n in &report.notices {

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use anyhow::Result;
 use clap::Args;
-use xsheet_chat::{ChatConfig, Limits};
+use xsheet::chat::{ChatConfig, Limits};
 
 /// `xsheet chat` arguments.
 #[derive(Args)]
@@ -58,7 +58,7 @@ pub struct ChatArgs {
 /// Runs `xsheet chat` until it is interrupted.
 pub fn chat(args: ChatArgs) -> Result<()> {
     let avatars = if args.avatars.is_empty() {
-        xsheet_avatar::avatar_names()
+        xsheet::avatar::avatar_names()
     } else {
         args.avatars
     };
@@ -80,7 +80,7 @@ pub fn chat(args: ChatArgs) -> Result<()> {
         connections: args.max_connections,
         ..Limits::default()
     };
-    let server = xsheet_chat::serve(ChatConfig {
+    let server = xsheet::chat::serve(ChatConfig {
         bind: args.bind,
         allow_remote: args.allow_remote,
         avatars,

@@ -9,8 +9,8 @@ use anyhow::{bail, Result};
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, ValueEnum};
 
-use xsheet_live::{LiveConfig, MonitorConfig, Reconnect};
-use xsheet_pipeline::live::{
+use xsheet::device::{LiveConfig, MonitorConfig, Reconnect};
+use xsheet::pipeline::live::{
     bench, Config, Fallback, LiveFrame, LiveOptions, LiveRecognizer, LiveSource, Session,
 };
 
@@ -83,7 +83,7 @@ pub struct LiveArgs {
     /// 80 ms, whisper-probe-h40 up to 140 ms, whisper-probe beyond; allphone, with a notice, where
     /// the acoustic model cannot be loaded), pocketsphinx-allphone, acoustic (the default model of models/acoustic/) or
     /// acoustic:NAME, with any decoder settings (acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
-    #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::AUTO)]
+    #[arg(long, value_name = "NAME", default_value = xsheet::pipeline::live::AUTO)]
     pub recognizer: String,
 }
 
@@ -126,9 +126,9 @@ pub fn live(args: LiveArgs) -> Result<()> {
             sample_rate: args.rate,
             channels: args.channels,
             sample_format: args.sample_format.map(|f| match f {
-                FormatArg::I16 => xsheet_live::SampleFormat::I16,
-                FormatArg::I32 => xsheet_live::SampleFormat::I32,
-                FormatArg::F32 => xsheet_live::SampleFormat::F32,
+                FormatArg::I16 => xsheet::device::SampleFormat::I16,
+                FormatArg::I32 => xsheet::device::SampleFormat::I32,
+                FormatArg::F32 => xsheet::device::SampleFormat::F32,
             }),
             reconnect: args.reconnect.then(Reconnect::default),
             ..LiveConfig::default()
@@ -166,14 +166,14 @@ pub fn live(args: LiveArgs) -> Result<()> {
     }
     let view = if args.view {
         let avatar = std::sync::Arc::new(crate::visual::load_avatar(&args.avatar)?);
-        let mut vc = xsheet_view::ViewConfig::new(avatar, args.fps);
+        let mut vc = xsheet::view::ViewConfig::new(avatar, args.fps);
         // The page shows D: the mouth is that far behind the voice (unless --monitor delays it).
         vc.delay = Duration::try_from_secs_f64(args.delay_ms / 1000.0).ok();
         if let Some(bind) = args.bind {
             vc.bind = bind;
         }
         vc.allow_remote = args.allow_remote;
-        let server = xsheet_view::serve(vc)?;
+        let server = xsheet::view::serve(vc)?;
         eprintln!("xsheet live: the avatar is at {}", server.url());
         Some(server)
     } else {
@@ -266,7 +266,7 @@ pub struct BenchLatencyArgs {
     /// 80 ms, whisper-probe-h40 up to 140 ms, whisper-probe beyond; allphone, with a notice, where
     /// the acoustic model cannot be loaded), pocketsphinx-allphone, acoustic (the default model of models/acoustic/) or
     /// acoustic:NAME, with any decoder settings (acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
-    #[arg(long, value_name = "NAME", default_value = xsheet_pipeline::live::AUTO)]
+    #[arg(long, value_name = "NAME", default_value = xsheet::pipeline::live::AUTO)]
     pub recognizer: String,
     /// Also compare every live frame with what `xsheet sync FILE` draws (the default ears, no
     /// transcript): the same_as_sync column (mouth image and eyes), and key_as_sync (the

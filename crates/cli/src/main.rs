@@ -9,9 +9,9 @@ use clap::{Args, Parser, Subcommand};
 
 use xsheet::cuts::{self, ReadOptions};
 use xsheet::export::{self, ExportOptions};
+use xsheet::pipeline::Synced;
 use xsheet::rules::{Config, Rounding, Rules};
 use xsheet::{Alphabet, Cuts};
-use xsheet_pipeline::Synced;
 
 mod audio;
 mod chat;
@@ -253,7 +253,7 @@ fn main() -> ExitCode {
         .file_stem()
         .is_some_and(|s| s == "rhubarb")
     {
-        return ExitCode::from(xsheet_rhubarb::cli::main(argv0, argv.collect()));
+        return ExitCode::from(xsheet::rhubarb::cli::main(argv0, argv.collect()));
     }
     let cli = Cli::parse();
     let result = match cli.command {
@@ -271,7 +271,7 @@ fn main() -> ExitCode {
         Command::Voices => say::voices(),
         Command::Chat(args) => chat::chat(args),
         Command::Rhubarb { args } => {
-            return ExitCode::from(xsheet_rhubarb::cli::main("xsheet rhubarb".into(), args))
+            return ExitCode::from(xsheet::rhubarb::cli::main("xsheet rhubarb".into(), args))
         }
     };
     match result {
@@ -290,7 +290,7 @@ fn main() -> ExitCode {
 }
 
 fn devices() -> Result<()> {
-    let devices = xsheet_live::list_devices()?;
+    let devices = xsheet::device::list_devices()?;
     if devices.is_empty() {
         println!("no audio input devices");
     }
@@ -509,7 +509,7 @@ fn output_name(audio: &Path, ext: &str) -> Result<PathBuf> {
 }
 
 /// Writes to a file (through a temporary file renamed into place, so that a failed run leaves
-/// no half-written output: `xsheet_core::fs::write_atomic`) or to standard output.
+/// no half-written output: `xsheet::core::fs::write_atomic`) or to standard output.
 fn write_output(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
     if path.as_os_str() == "-" {
         let stdout = io::stdout();

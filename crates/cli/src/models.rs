@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::{Args, Subcommand};
 
-use xsheet_whisper::ggml::FileType;
-use xsheet_whisper::models;
+use xsheet::whisper::ggml::FileType;
+use xsheet::whisper::models;
 
 /// `xsheet models` arguments.
 #[derive(Args)]

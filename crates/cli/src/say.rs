@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use xsheet_pipeline::say::SayOptions;
-use xsheet_pipeline::Synced;
+use xsheet::pipeline::say::SayOptions;
+use xsheet::pipeline::Synced;
 
 use crate::visual::{self, RenderArgs};
 use crate::OutputArgs;
@@ -47,18 +47,18 @@ pub fn say(args: SayArgs) -> Result<()> {
         Some(_) => Some(visual::load_avatar(&args.render.avatar)?),
         None => None,
     };
-    let mut engine = xsheet_pipeline::say::engine(&args.engine)?;
+    let mut engine = xsheet::pipeline::say::engine(&args.engine)?;
     let options = SayOptions {
         config,
         keymap: avatar.map(|a| a.keymap().clone()),
         tail: false,
     };
     let said =
-        xsheet_pipeline::say::say(engine.as_mut(), &args.text, args.voice.as_deref(), &options)?;
+        xsheet::pipeline::say::say(engine.as_mut(), &args.text, args.voice.as_deref(), &options)?;
     for w in &said.speech.warnings {
         crate::warn(w);
     }
-    if said.speech.timing == xsheet_tts::Timing::Aligned {
+    if said.speech.timing == xsheet::tts::Timing::Aligned {
         crate::warn(format!(
             "{} gives no phone timings: the aligner timed its speech",
             engine.name()
@@ -99,7 +99,7 @@ pub fn say(args: SayArgs) -> Result<()> {
             .iter()
             .map(|&s| f32::from(s) / 32_768.0)
             .collect();
-        let played = xsheet_live::play(&samples, args.device.as_deref())?;
+        let played = xsheet::device::play(&samples, args.device.as_deref())?;
         if played.underruns > 0 {
             crate::warn(format!(
                 "playback: {} device callbacks found nothing to play",
@@ -121,7 +121,7 @@ pub fn say(args: SayArgs) -> Result<()> {
 
 /// Runs `xsheet voices`.
 pub fn voices() -> Result<()> {
-    let (voices, missing) = xsheet_tts::voices();
+    let (voices, missing) = xsheet::tts::voices();
     println!("engine\tvoice\tlanguage\tabout");
     for v in &voices {
         println!(

@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
+use xsheet::avatar::Avatar;
+use xsheet::render::{render, RenderOptions, RenderTarget};
 use xsheet::Animation;
-use xsheet_avatar::Avatar;
-use xsheet_render::{render, RenderOptions, RenderTarget};
 
 /// Which avatar draws the frames, and where the render goes.
 #[derive(Args, Clone)]
@@ -25,10 +25,10 @@ pub struct RenderArgs {
     pub no_idle: bool,
 }
 
-/// Finds an avatar by name (in models/avatars/, see `xsheet_avatar::avatar_dirs`) or package
+/// Finds an avatar by name (in models/avatars/, see `xsheet::avatar::avatar_dirs`) or package
 /// folder.
 pub fn load_avatar(name: &str) -> Result<Avatar> {
-    Ok(xsheet_avatar::load_avatar(name)?)
+    Ok(xsheet::avatar::load_avatar(name)?)
 }
 
 /// Renders an animation, with a progress bar on a terminal for long renders.
@@ -84,7 +84,7 @@ pub fn render_command(args: RenderCommand) -> Result<()> {
         .render
         .clone()
         .context("give --render OUT: a folder, .png, .gif, .apng or a video file")?;
-    let animation = xsheet_render::frames_from_json(&args.frames)?;
+    let animation = xsheet::render::frames_from_json(&args.frames)?;
     render_to(&animation, &args.render, &out, args.audio.as_deref())
 }
 
@@ -125,11 +125,11 @@ pub fn avatar_command(cmd: AvatarCommand) -> Result<()> {
                     |n| n.to_string_lossy().into_owned(),
                 )
             });
-            let report = xsheet_avatar::build_avatar_with(
+            let report = xsheet::avatar::build_avatar_with(
                 &keyframes,
                 &output,
                 &name,
-                &xsheet_avatar::BuildOptions::default(),
+                &xsheet::avatar::BuildOptions::default(),
                 &mut |done, total| eprint!("\rmorphing strips: {done}/{total}"),
             )?;
             eprintln!();
@@ -142,7 +142,7 @@ pub fn avatar_command(cmd: AvatarCommand) -> Result<()> {
                 } else {
                     ""
                 },
-                xsheet_avatar::package_bytes(&output)?,
+                xsheet::avatar::package_bytes(&output)?,
                 report.byte_size
             );
             Ok(())

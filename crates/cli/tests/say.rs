@@ -107,7 +107,7 @@ fn say_with_each_engine_writes_frames_speech_and_a_render() {
 
 #[test]
 fn say_with_piper_writes_its_own_timings_and_voices_lists_it() {
-    if let Err(e) = xsheet_tts::piper::Piper::new() {
+    if let Err(e) = xsheet::tts::piper::Piper::new() {
         eprintln!("skipping piper: {e}");
         return;
     }

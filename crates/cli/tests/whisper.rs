@@ -25,7 +25,7 @@ fn xsheet(args: &[&str], env: &[(&str, &Path)]) -> Output {
 }
 
 fn have_model() -> bool {
-    match xsheet_whisper::models::find(xsheet_whisper::ModelName::TinyEn) {
+    match xsheet::whisper::models::find(xsheet::whisper::ModelName::TinyEn) {
         Ok(_) => true,
         Err(e) => {
             eprintln!("skipped: {e}");

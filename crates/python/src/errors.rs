@@ -78,8 +78,8 @@ pub fn message(e: &(dyn std::error::Error + 'static)) -> String {
 }
 
 /// The Python exception for an xsheet error.
-pub fn to_py(e: xsheet_core::Error) -> PyErr {
-    use xsheet_core::Error as E;
+pub fn to_py(e: xsheet::core::Error) -> PyErr {
+    use xsheet::core::Error as E;
     let text = message(&e);
     match e {
         E::Io { .. } => IoError::new_err(text),
@@ -103,7 +103,7 @@ pub enum Outcome<T> {
     /// It worked.
     Done(T),
     /// The library said no.
-    Failed(xsheet_core::Error),
+    Failed(xsheet::core::Error),
     /// It panicked (a bug); the message says where.
     Panicked(String),
 }
@@ -122,7 +122,7 @@ impl<T> Outcome<T> {
 }
 
 /// Runs `f`, catching a panic so that it becomes an exception instead of unwinding into Python.
-pub fn guard<T>(f: impl FnOnce() -> Result<T, xsheet_core::Error>) -> Outcome<T> {
+pub fn guard<T>(f: impl FnOnce() -> Result<T, xsheet::core::Error>) -> Outcome<T> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(Ok(v)) => Outcome::Done(v),
         Ok(Err(e)) => Outcome::Failed(e),
@@ -139,7 +139,7 @@ pub fn guard<T>(f: impl FnOnce() -> Result<T, xsheet_core::Error>) -> Outcome<T>
 /// Runs `f` with the GIL released (other Python threads run meanwhile), panics caught.
 pub fn detached<T: Send>(
     py: Python<'_>,
-    f: impl FnOnce() -> Result<T, xsheet_core::Error> + Send,
+    f: impl FnOnce() -> Result<T, xsheet::core::Error> + Send,
 ) -> PyResult<T> {
     py.detach(|| guard(f)).into_py()
 }
@@ -151,12 +151,12 @@ pub fn detached_locked<S: Send, T: Send>(
     py: Python<'_>,
     m: &Mutex<S>,
     what: &str,
-    f: impl FnOnce(&mut S) -> Result<T, xsheet_core::Error> + Send,
+    f: impl FnOnce(&mut S) -> Result<T, xsheet::core::Error> + Send,
 ) -> PyResult<T> {
     detached(py, move || {
         let mut guard = m
             .lock()
-            .map_err(|_| xsheet_core::Error::Config(format!("{what} failed in another thread")))?;
+            .map_err(|_| xsheet::core::Error::Config(format!("{what} failed in another thread")))?;
         f(&mut guard)
     })
 }

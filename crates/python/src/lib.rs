@@ -111,11 +111,11 @@ fn cut_formats() -> Vec<&'static str> {
 /// exception, never a crash of the interpreter (used by the tests).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
-    errors::detached(py, || -> Result<(), xsheet_core::Error> {
+    errors::detached(py, || -> Result<(), xsheet::core::Error> {
         let empty: Vec<u8> = Vec::new();
         let i = empty.len() + 1;
         // An out-of-bounds index: a panic inside the library boundary.
-        Err(xsheet_core::Error::Config(format!("{}", empty[i])))
+        Err(xsheet::core::Error::Config(format!("{}", empty[i])))
     })
 }
 

@@ -1,4 +1,4 @@
-//! `xsheet.live`: a live session (xsheet_pipeline::live::Session) as an iterator of frames.
+//! `xsheet.live`: a live session (xsheet::pipeline::live::Session) as an iterator of frames.
 
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -8,8 +8,8 @@ use pyo3::exceptions::PyStopIteration;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use xsheet_core::Error;
-use xsheet_pipeline::live::{
+use xsheet::core::Error;
+use xsheet::pipeline::live::{
     Fallback, LiveFrame, LiveOptions, LiveRecognizer, LiveSource, Session,
 };
 

@@ -8,9 +8,9 @@ use pyo3::prelude::*;
 
 use std::sync::Mutex;
 
-use xsheet_core::Error;
-use xsheet_pipeline::{EarsOptions, Job, SyncOptions, Synced, Syncer};
-use xsheet_whisper::Window;
+use xsheet::core::Error;
+use xsheet::pipeline::{EarsOptions, Job, SyncOptions, Synced, Syncer};
+use xsheet::whisper::Window;
 
 use crate::errors::{self, detached};
 use crate::types::{self, PyAnimation, PyCuts, SyncResult};

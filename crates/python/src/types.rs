@@ -6,10 +6,10 @@ use std::sync::Arc;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use xsheet::core::{Alphabet, Animation, Cuts, MapOptions};
 use xsheet::cuts::ReadOptions;
 use xsheet::export::{exporter_for, ExportOptions};
 use xsheet::rules::{Config, Rounding, Rules};
-use xsheet_core::{Alphabet, Animation, Cuts, MapOptions};
 
 use crate::errors::{detached, guard, to_py};
 
@@ -179,7 +179,7 @@ pub struct PyFrame {
 }
 
 impl PyFrame {
-    pub(crate) fn new(frame: &xsheet_core::Frame, fps: f64) -> Self {
+    pub(crate) fn new(frame: &xsheet::core::Frame, fps: f64) -> Self {
         PyFrame {
             index: frame.index,
             time: frame.time(fps),

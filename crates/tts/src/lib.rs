@@ -165,7 +165,12 @@ impl Aligner {
     }
 
     /// Times the wave against the words, by `engine`'s aligner.
-    pub(crate) fn align(&mut self, engine: &str, samples: &[i16], text: &str) -> Result<Cuts, Error> {
+    pub(crate) fn align(
+        &mut self,
+        engine: &str,
+        samples: &[i16],
+        text: &str,
+    ) -> Result<Cuts, Error> {
         if self.made.is_none() {
             let Some(make) = self.make else {
                 return Err(Error::Config(format!(
