@@ -6,9 +6,9 @@
 use std::io::Cursor;
 
 use libfuzzer_sys::fuzz_target;
-use xsheet_capture::{Container, WavSource};
+use xsheet_decode::{Container, WavSource};
 
-#[path = "../../crates/capture/tests/common/drain.rs"]
+#[path = "../../crates/decode/tests/common/drain.rs"]
 mod drain;
 
 const NAME: &str = "fuzz.ogg";

@@ -5,9 +5,9 @@
 use std::io::Cursor;
 
 use libfuzzer_sys::fuzz_target;
-use xsheet_capture::WavSource;
+use xsheet_decode::WavSource;
 
-#[path = "../../crates/capture/tests/common/drain.rs"]
+#[path = "../../crates/decode/tests/common/drain.rs"]
 mod drain;
 
 const NAME: &str = "fuzz.wav";
@@ -20,7 +20,7 @@ fuzz_target!(|data: &[u8]| {
     let info = source.info().clone();
     assert!(info.channels > 0 && info.sample_rate > 0, "{info}");
     // A WAV's frames are in its bytes (an Ogg file's are not: the `ogg` target reads those).
-    if info.container != xsheet_capture::Container::Wav {
+    if info.container != xsheet_decode::Container::Wav {
         return;
     }
     assert!(info.frames <= data.len() as u64, "{info}");

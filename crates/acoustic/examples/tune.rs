@@ -58,7 +58,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let Some(reference) = labels(&wav) else {
                 continue;
             };
-            let audio = xsheet_capture::read_all_16k(&wav)?;
+            let audio = xsheet_decode::read_all_16k(&wav)?;
             let mut fe = FrontEnd::new();
             net.reset();
             let mut logits = Vec::new();

@@ -39,7 +39,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(out_dir)?;
     let (mut audio_s, mut cpu_s) = (0.0, 0.0);
     for file in &args[5..] {
-        let audio = xsheet_capture::read_all_16k(file)?;
+        let audio = xsheet_decode::read_all_16k(file)?;
         let samples = &audio.samples;
         stream.reset();
         let mut feats: Vec<f32> = Vec::new();

@@ -41,7 +41,7 @@ fn rows(v: &Value, key: &str) -> Vec<Vec<f32>> {
 
 fn love() -> Vec<f32> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/love.wav");
-    xsheet_capture::read_all_16k(&path)
+    xsheet_decode::read_all_16k(&path)
         .expect("love.wav")
         .samples
 }

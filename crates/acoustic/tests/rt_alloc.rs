@@ -27,7 +27,7 @@ fn the_counter_counts() {
 #[test]
 fn feeding_never_allocates_in_the_steady_state() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let audio = xsheet_capture::read_all_16k(root.join("../../fixtures/movie.wav")).expect("wav");
+    let audio = xsheet_decode::read_all_16k(root.join("../../fixtures/movie.wav")).expect("wav");
     for model in ["random-gru", "random-tdnn"]
         .into_iter()
         .chain(WHISPER_PROBES)

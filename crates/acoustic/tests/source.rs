@@ -89,7 +89,7 @@ fn contiguous(cuts: &[PhoneCut], duration: f64) {
 #[test]
 fn committed_phones_keep_the_contract_on_every_fixture() {
     for wav in fixtures() {
-        let audio = xsheet_capture::read_all_16k(&wav).expect("wav");
+        let audio = xsheet_decode::read_all_16k(&wav).expect("wav");
         for (chunk, config) in [
             (320, DecoderConfig::default()),
             (
@@ -118,7 +118,7 @@ fn committed_phones_keep_the_contract_on_every_fixture() {
 
 #[test]
 fn each_phone_is_committed_exactly_the_lookahead_after_its_end() {
-    let audio = xsheet_capture::read_all_16k(root().join("fixtures/love.wav")).expect("wav");
+    let audio = xsheet_decode::read_all_16k(root().join("fixtures/love.wav")).expect("wav");
     let mut src = AcousticSource::new(random_model(), DecoderConfig::default()).expect("source");
     // (lag 6 + R 3) × 10 ms + 17.5 ms.
     assert!(
@@ -140,7 +140,7 @@ fn each_phone_is_committed_exactly_the_lookahead_after_its_end() {
 
 #[test]
 fn offline_is_the_stream_fed_whole() {
-    let audio = xsheet_capture::read_all_16k(root().join("fixtures/movie.wav")).expect("wav");
+    let audio = xsheet_decode::read_all_16k(root().join("fixtures/movie.wav")).expect("wav");
     let mut src = AcousticSource::new(random_model(), DecoderConfig::default()).expect("source");
     let (streamed, _) = stream(&mut src, &audio.samples, 160);
     let mut rec = AcousticRecognizer::new(src);
@@ -189,7 +189,7 @@ fn the_trained_model_hears_the_fixtures() {
                 .expect("fixture cuts")
                 .cuts
                 .phones;
-        let audio = xsheet_capture::read_all_16k(&wav).expect("wav");
+        let audio = xsheet_decode::read_all_16k(&wav).expect("wav");
         let mut src = AcousticSource::new(net.clone(), DecoderConfig::default()).expect("source");
         let (cuts, _) = stream(&mut src, &audio.samples, 320);
         contiguous(&cuts, audio.samples.len() as f64 / 16_000.0);

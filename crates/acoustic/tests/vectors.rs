@@ -26,7 +26,7 @@ fn data() -> PathBuf {
 
 fn love() -> Vec<f32> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/love.wav");
-    xsheet_capture::read_all_16k(&path)
+    xsheet_decode::read_all_16k(&path)
         .expect("love.wav")
         .samples
 }

@@ -198,7 +198,7 @@ fn run(
             (said, words)
         }
         Work::Voice { wav, transcript } => {
-            let audio = xsheet_capture::read_bytes_16k(wav, "the voice message")
+            let audio = xsheet_decode::read_bytes_16k(wav, "the voice message")
                 .map_err(|e| e.to_string())?;
             let mut warnings: Vec<String> =
                 audio.warnings().iter().map(ToString::to_string).collect();

@@ -255,7 +255,7 @@ fn two_pages_play_a_message_in_sync() {
     // Bob sends a voice message: the page encodes samples (the fixture love.wav) as WAV and
     // uploads it with its text; the server aligns it, and it plays on both pages.
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let audio = xsheet_capture::read_all_16k(root.join("fixtures/love.wav")).expect("love.wav");
+    let audio = xsheet_decode::read_all_16k(root.join("fixtures/love.wav")).expect("love.wav");
     let samples: Vec<String> = audio.samples.iter().map(|s| format!("{s:.5}")).collect();
     let answer = pages[1]
         .eval(&format!(

@@ -19,7 +19,7 @@ use xsheet_core::{Cuts, Error, Location, Result, WordCut, TIME_EPSILON};
 use xsheet_cuts::timit::Timit;
 use xsheet_cuts::{CutReader, ReadOptions};
 
-use xsheet_capture::{WavInfo, WavSource};
+use xsheet_decode::{WavInfo, WavSource};
 
 /// The name of the optional list of utterances.
 pub const MANIFEST: &str = "MANIFEST.tsv";
@@ -58,7 +58,7 @@ pub struct Reference {
     pub cuts: Cuts,
     /// The prompt text, without TIMIT's leading sample numbers.
     pub transcript: String,
-    /// The audio's header (read by `xsheet_capture`, as every recording is).
+    /// The audio's header (read by `xsheet_decode`, as every recording is).
     pub wav: WavInfo,
 }
 

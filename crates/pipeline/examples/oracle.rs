@@ -15,7 +15,7 @@ use std::error::Error;
 use std::path::PathBuf;
 
 use xsheet_pipeline::live::{LiveOptions, LiveRecognizer, LiveSource, Session};
-use xsheet_recognize::streaming::Replay;
+use xsheet_pocketsphinx::streaming::Replay;
 use xsheet_rules::{Config, Fallback};
 
 fn main() -> Result<(), Box<dyn Error>> {

@@ -5,8 +5,8 @@ use std::str::FromStr;
 
 use xsheet_acoustic::AcousticRecognizer;
 use xsheet_core::{Cuts, Error};
-use xsheet_recognize::external::External;
-use xsheet_recognize::{Audio, Input, InputSource, PhonemeSource, PocketSphinx, Recognizer};
+use xsheet_pocketsphinx::external::External;
+use xsheet_pocketsphinx::{Audio, Input, InputSource, PhonemeSource, PocketSphinx, Recognizer};
 use xsheet_whisper::{Whisper, WhisperOptions, Window};
 
 /// Which recogniser hears speech that comes without a transcript.
@@ -335,7 +335,7 @@ impl Ears {
                 for i in without {
                     let job = &jobs[i];
                     let mut warnings = Vec::new();
-                    let cuts = xsheet_capture::read_all_16k(&job.audio).and_then(|clip| {
+                    let cuts = xsheet_decode::read_all_16k(&job.audio).and_then(|clip| {
                         warnings.extend(clip.warnings().iter().map(ToString::to_string));
                         recognizer
                             .phones(&clip.samples)
@@ -351,7 +351,7 @@ impl Ears {
             Inner::Given(source) => {
                 for (i, job) in jobs.iter().enumerate() {
                     let mut warnings = Vec::new();
-                    let cuts = xsheet_capture::read_all_16k(&job.audio).and_then(|clip| {
+                    let cuts = xsheet_decode::read_all_16k(&job.audio).and_then(|clip| {
                         warnings.extend(clip.warnings().iter().map(ToString::to_string));
                         let samples = clip.quantized();
                         source
@@ -398,7 +398,7 @@ impl Ears {
 
 /// Whether the recording has any samples (an empty one has no speech to miss).
 fn has_audio(path: &Path) -> bool {
-    xsheet_capture::WavSource::open(path).is_ok_and(|s| s.info().output_len() > 0)
+    xsheet_decode::WavSource::open(path).is_ok_and(|s| s.info().output_len() > 0)
 }
 
 /// The error, naming the file it concerns.

@@ -89,7 +89,7 @@ pub fn evaluate(
     }
     let mut durations = Vec::with_capacity(references.len());
     for utt in corpus.utterances() {
-        let info = xsheet_capture::WavSource::open(&utt.wav)?;
+        let info = xsheet_decode::WavSource::open(&utt.wav)?;
         durations.push(info.info().output_len() as f64 / 16_000.0);
     }
     let total: f64 = durations.iter().sum();

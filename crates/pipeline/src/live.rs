@@ -33,14 +33,14 @@
 //! at once.
 //!
 //! **Real time.** A device callback (and [`Session::push`]) only fills preallocated chunks
-//! (`xsheet_live::CaptureSink`): no allocation, no lock, no waiting. Everything else runs on
+//! (`xsheet_device::CaptureSink`): no allocation, no lock, no waiting. Everything else runs on
 //! the session's threads.
 //!
 //! ```
 //! use xsheet_pipeline::live::{LiveOptions, LiveSource, Session};
 //!
 //! let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
-//! let audio = xsheet_capture::read_all_16k(fixtures.join("love.wav"))?;
+//! let audio = xsheet_decode::read_all_16k(fixtures.join("love.wav"))?;
 //! // Samples pushed by the caller, here a whole file at once (the queue holds 30 s by default).
 //! let mut session = Session::start(LiveOptions {
 //!     source: LiveSource::Pushed,
@@ -74,11 +74,11 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 use xsheet_core::{Error, Frame, PhoneCut};
-use xsheet_live::{
+use xsheet_device::{
     Chunk16k, InputInfo, LiveConfig, LiveInput, Monitor, MonitorConfig, OutputInfo, Pusher, Recv,
 };
-use xsheet_recognize::stream::StreamingPhones;
-use xsheet_recognize::streaming::StreamingSource;
+use xsheet_pocketsphinx::stream::StreamingPhones;
+use xsheet_pocketsphinx::streaming::StreamingSource;
 use xsheet_rules::DelayedStream;
 pub use xsheet_rules::{Config, Fallback, Provenance};
 
@@ -105,7 +105,7 @@ pub enum LiveRecognizer {
     /// `acoustic` or `acoustic:NAME` (with decoder settings, `acoustic:NAME,lag=6`), the
     /// acoustic model of `models/acoustic/` ([`xsheet_acoustic::Spec`]).
     Named(String),
-    /// Any streaming source (a [`Replay`](xsheet_recognize::streaming::Replay) of known cuts,
+    /// Any streaming source (a [`Replay`](xsheet_pocketsphinx::streaming::Replay) of known cuts,
     /// say).
     Source(Box<dyn StreamingSource + Send>),
 }
@@ -174,7 +174,7 @@ impl LiveRecognizer {
 }
 
 fn allphone() -> Result<Box<dyn StreamingSource + Send>, Error> {
-    let model = xsheet_recognize::PocketSphinx::model()?;
+    let model = xsheet_pocketsphinx::PocketSphinx::model()?;
     Ok(Box::new(StreamingPhones::new(&model)?))
 }
 
@@ -424,7 +424,7 @@ impl Session {
         let thread_stop = Arc::clone(&stop);
         let thread_recognizer_name = recognizer_name.clone();
         let thread = std::thread::Builder::new()
-            .name("xsheet-live-session".into())
+            .name("xsheet-device-session".into())
             .spawn(move || {
                 // The input and the monitor hold cpal streams: they are opened, used and
                 // dropped on this thread.

@@ -29,8 +29,8 @@ pub fn engine(name: &str) -> Result<Box<dyn Engine>, Error> {
 
 /// PocketSphinx's forced aligner, as a phoneme source ([`xsheet_tts::MakeAligner`]).
 pub fn sphinx_aligner() -> Result<Box<dyn xsheet_core::PhonemeSource + Send>, Error> {
-    Ok(Box::new(xsheet_recognize::PocketSphinx::new(
-        xsheet_recognize::Recognizer::Words,
+    Ok(Box::new(xsheet_pocketsphinx::PocketSphinx::new(
+        xsheet_pocketsphinx::Recognizer::Words,
     )?))
 }
 

@@ -35,7 +35,7 @@ use std::sync::{Arc, Mutex};
 
 use xsheet_core::{Animation, Cuts, Error};
 use xsheet_export::ExportOptions;
-use xsheet_recognize::PhonemeSource;
+use xsheet_pocketsphinx::PhonemeSource;
 use xsheet_rules::Config;
 
 use crate::ears::{Ears, EarsOptions, Job};

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use xsheet_pipeline::live::{run, LiveOptions, LiveRecognizer, LiveSource, Session};
-use xsheet_recognize::streaming::Replay;
+use xsheet_pocketsphinx::streaming::Replay;
 use xsheet_rules::{Config, Provenance};
 
 fn fixture(name: &str) -> PathBuf {

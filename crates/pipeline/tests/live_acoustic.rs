@@ -14,7 +14,7 @@ fn acoustic_by_name_live_and_offline() {
     // This test binary's own process: no other test sees the variable.
     std::env::set_var("XSHEET_ACOUSTIC", root.join("crates/acoustic/tests/data"));
     let wav = root.join("fixtures/movie.wav");
-    let audio = xsheet_capture::read_all_16k(&wav).expect("wav");
+    let audio = xsheet_decode::read_all_16k(&wav).expect("wav");
     let mut session = Session::start(LiveOptions {
         source: LiveSource::Pushed,
         delay: 0.15,

@@ -124,7 +124,7 @@ fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
 #[pyfunction]
 fn duration(py: Python<'_>, audio: PathBuf) -> PyResult<f64> {
     errors::detached(py, move || {
-        let source = xsheet::capture::WavSource::open(&audio)?;
+        let source = xsheet::decode::WavSource::open(&audio)?;
         Ok(source.info().output_len() as f64 / 16_000.0)
     })
 }

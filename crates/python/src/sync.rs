@@ -51,7 +51,7 @@ pub fn ears_options(
 /// Lip-syncs one recording as `xsheet sync AUDIO` does: the WAV header first (a file that is no
 /// WAV fails before the models work), then the file.
 fn sync_one(syncer: &mut Syncer, audio: &Path, transcript: Option<&str>) -> Result<Synced, Error> {
-    xsheet::capture::WavSource::open(audio)?;
+    xsheet::decode::WavSource::open(audio)?;
     syncer.sync_file(audio, transcript)
 }
 

@@ -148,7 +148,7 @@ fn process(
             options.input
         ));
     }
-    let info = xsheet_capture::WavSource::open(input)
+    let info = xsheet_decode::WavSource::open(input)
         .map(|s| s.info().clone())
         .map_err(|e| format!("Could not open sound file {}.\n{e}", options.input))?;
     for w in &info.warnings {

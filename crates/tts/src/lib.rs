@@ -79,7 +79,7 @@ pub struct Speech {
 impl Speech {
     /// The wave as a 16-bit mono WAV file.
     pub fn wav_bytes(&self) -> Result<Vec<u8>, Error> {
-        xsheet_capture::encode_wav_16bit(&self.samples, self.rate)
+        xsheet_decode::encode_wav_16bit(&self.samples, self.rate)
             .map_err(|e| Error::Config(format!("cannot write the speech as WAV: {e}")))
     }
 
@@ -148,7 +148,7 @@ pub(crate) fn tag_words(
 
 /// The wave (any WAV) at 16 kHz mono.
 pub(crate) fn wav_to_16k(bytes: Vec<u8>, name: &str) -> Result<(Vec<i16>, Vec<String>), Error> {
-    let audio = xsheet_capture::read_bytes_16k(bytes, name)?;
+    let audio = xsheet_decode::read_bytes_16k(bytes, name)?;
     let warnings = audio.warnings().iter().map(ToString::to_string).collect();
     Ok((audio.to_i16(), warnings))
 }

@@ -25,8 +25,8 @@ fn words_of(text: &str) -> Vec<String> {
 
 /// PocketSphinx's aligner, as the pipeline gives it to the engines.
 fn aligner() -> Result<Box<dyn xsheet_core::PhonemeSource + Send>, xsheet_core::Error> {
-    Ok(Box::new(xsheet_recognize::PocketSphinx::new(
-        xsheet_recognize::Recognizer::Words,
+    Ok(Box::new(xsheet_pocketsphinx::PocketSphinx::new(
+        xsheet_pocketsphinx::Recognizer::Words,
     )?))
 }
 
@@ -113,7 +113,7 @@ fn festival_timings_agree_with_a_forced_alignment_of_its_wave() {
         return;
     }
     let mut aligner =
-        xsheet_recognize::PocketSphinx::new(xsheet_recognize::Recognizer::Words).expect("aligner");
+        xsheet_pocketsphinx::PocketSphinx::new(xsheet_pocketsphinx::Recognizer::Words).expect("aligner");
     let mut total = xsheet_eval::metrics::BoundaryCounts::default();
     for voice in &voices {
         let mut counts = xsheet_eval::metrics::BoundaryCounts::default();
@@ -124,7 +124,7 @@ fn festival_timings_agree_with_a_forced_alignment_of_its_wave() {
             let plain = xsheet_cuts::transcript::strip_tags(text).expect("tags");
             let aligned = aligner
                 .align(
-                    xsheet_recognize::Audio {
+                    xsheet_pocketsphinx::Audio {
                         samples: &xsheet_core::audio::from_i16(&speech.samples),
                         path: None,
                     },

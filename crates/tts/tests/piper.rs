@@ -160,14 +160,14 @@ fn piper_cuts_agree_with_a_forced_alignment_of_its_wave() {
         return;
     };
     let mut aligner =
-        xsheet_recognize::PocketSphinx::new(xsheet_recognize::Recognizer::Words).expect("aligner");
+        xsheet_pocketsphinx::PocketSphinx::new(xsheet_pocketsphinx::Recognizer::Words).expect("aligner");
     let mut counts = xsheet_eval::metrics::BoundaryCounts::default();
     for text in SENTENCES {
         let speech = piper.speak(text, None).expect("speech");
         let plain = xsheet_cuts::transcript::strip_tags(text).expect("tags");
         let aligned = aligner
             .align(
-                xsheet_recognize::Audio {
+                xsheet_pocketsphinx::Audio {
                     samples: &xsheet_core::audio::from_i16(&speech.samples),
                     path: None,
                 },

@@ -9,7 +9,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     whisper_rs::install_logging_hooks();
     let ctx = whisper_rs::WhisperContext::new_with_params(&args[0], Default::default())?;
     let mut state = ctx.create_state()?;
-    let pcm = xsheet_capture::read_all_16k(&args[1])?.quantized();
+    let pcm = xsheet_decode::read_all_16k(&args[1])?.quantized();
     for _ in 0..3 {
         let t = std::time::Instant::now();
         state.pcm_to_mel(&pcm, 1)?;

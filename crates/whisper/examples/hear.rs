@@ -18,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let paths = args;
     let mut clips = Vec::new();
     for p in &paths {
-        clips.push(xsheet_capture::read_all_16k(p)?.quantized());
+        clips.push(xsheet_decode::read_all_16k(p)?.quantized());
     }
     let mut whisper = Whisper::new(options)?;
     let refs: Vec<Utterance<'_>> = clips

@@ -1,7 +1,7 @@
 //! OpenAI's Whisper as xsheet's ears: it recognises the words, and the PocketSphinx phone
 //! aligner times them.
 //!
-//! - [`Whisper`] is a [`Transcriber`](xsheet_recognize::Transcriber): utterances of 16 kHz
+//! - [`Whisper`] is a [`Transcriber`](xsheet_pocketsphinx::Transcriber): utterances of 16 kHz
 //!   audio in, the words heard in each out, with Whisper's confidence per word. Short
 //!   utterances, from one file or many, are packed into one 30 s window (Whisper always encodes
 //!   30 s), separated by a second of silence, and the words are given back to their utterances

@@ -11,12 +11,12 @@
 //! | stage | module | feature | what it does |
 //! |---|---|---|---|
 //! | types | [`core`] | | phones, phone sets, keyframes, cuts, frames, the source traits, the one [`Error`] |
-//! | audio in | [`capture`] | | WAV and Ogg in, any rate, depth and channel count, resampled to 16 kHz |
+//! | audio in | [`decode`] | | WAV and Ogg in, any rate, depth and channel count, resampled to 16 kHz |
 //! | cuts | [`cuts`] | | read and write TextGrid, TIMIT, HTK, Festival, MBROLA, Sphinx, JSON, TSV |
 //! | rules | [`rules`] | | the X-sheet, the master structure and the one streaming rule engine |
 //! | frames out | [`export`] | | JSON, X-sheets, TSV, Rhubarb-compatible cues, Moho `.dat` |
 //! | avatars, pictures | [`avatar`], [`render`] | | avatar packages; frames drawn to PNGs, sheets, GIF, APNG, video |
-//! | phoneme cuts | `recognize` | `pocketsphinx` | forced alignment and recognition (PocketSphinx), files, external programs |
+//! | phoneme cuts | `pocketsphinx` | `pocketsphinx` | forced alignment and recognition (PocketSphinx), files, external programs |
 //! | words | `whisper`, `whisper_model` | `whisper` | Whisper's words (whisper.cpp); its model files (pure Rust) |
 //! | streaming ears | `acoustic` | `acoustic` | the acoustic models trained here, over Whisper's encoder in Rust |
 //! | speech | `tts` | `tts` | eSpeak NG, Festival and Piper, with their phone timings |
@@ -116,10 +116,10 @@
 //!
 //! ```
 //! # #[cfg(feature = "pocketsphinx")] {
-//! use xsheet::recognize::{PocketSphinx, Recognizer};
+//! use xsheet::pocketsphinx::{PocketSphinx, Recognizer};
 //! use xsheet::{Audio, PhonemeSource};
 //!
-//! let audio = xsheet::capture::read_all_16k("../../fixtures/love.wav")?;
+//! let audio = xsheet::decode::read_all_16k("../../fixtures/love.wav")?;
 //! let samples = audio.quantized();
 //! let mut sphinx = PocketSphinx::new(Recognizer::Words)?;
 //! let cuts = sphinx.cuts(Audio { samples: &samples, path: None }, Some("I love <love> you."))?;
@@ -151,7 +151,7 @@
 //! ```
 
 pub use xsheet_avatar as avatar;
-pub use xsheet_capture as capture;
+pub use xsheet_decode as decode;
 pub use xsheet_core as core;
 pub use xsheet_cuts as cuts;
 pub use xsheet_export as export;
@@ -165,11 +165,11 @@ pub use xsheet_chat as chat;
 #[cfg(feature = "eval")]
 pub use xsheet_eval as eval;
 #[cfg(feature = "device")]
-pub use xsheet_live as device;
+pub use xsheet_device as device;
 #[cfg(feature = "pipeline")]
 pub use xsheet_pipeline as pipeline;
 #[cfg(feature = "pocketsphinx")]
-pub use xsheet_recognize as recognize;
+pub use xsheet_pocketsphinx as pocketsphinx;
 #[cfg(feature = "rhubarb")]
 pub use xsheet_rhubarb as rhubarb;
 #[cfg(feature = "tts")]

@@ -238,7 +238,7 @@ async fn voice(State(hub): State<Arc<Hub>>, headers: HeaderMap, body: Body) -> R
     };
     let wav = bytes.to_vec();
     // The header only, to check the length before any decoding.
-    let seconds = match xsheet_capture::WavSource::from_reader(
+    let seconds = match xsheet_decode::WavSource::from_reader(
         std::io::Cursor::new(wav.clone()),
         "the voice message",
     ) {

@@ -191,7 +191,7 @@ pub fn latency_row_paced(
                 Ok(())
             })?,
             Pace::AudioClock => {
-                let audio = xsheet_capture::read_all_16k(wav)?;
+                let audio = xsheet_decode::read_all_16k(wav)?;
                 let mut session = super::Session::start(options)?;
                 session.push(&audio.samples, audio.rate)?;
                 session.finish_input();

@@ -282,10 +282,10 @@ pub(super) fn cuts_of(
 
 /// The voice's audio at 16 kHz, as 16-bit samples.
 pub(super) fn to_16k(audio: &[f32], rate: u32) -> Result<Vec<i16>, Error> {
-    let mut resampler = xsheet_capture::Resampler16k::new(rate, 1)?;
+    let mut resampler = xsheet_decode::Resampler16k::new(rate, 1)?;
     let mut out =
         Vec::with_capacity(resampler.max_output_len(audio.len()) + resampler.max_finish_len());
     resampler.process(audio, &mut out)?;
     resampler.finish(&mut out)?;
-    Ok(xsheet_capture::to_i16(&out))
+    Ok(xsheet_decode::to_i16(&out))
 }
