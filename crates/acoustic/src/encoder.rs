@@ -26,8 +26,8 @@ use crate::gemm::{self, Packed};
 use xsheet_whisper_model::ggml::GgmlModel;
 use xsheet_whisper_model::Error;
 
-/// Whisper's sample rate.
-pub const SAMPLE_RATE: u32 = 16_000;
+/// Whisper's sample rate: xsheet's one rate.
+pub use xsheet_core::audio::SAMPLE_RATE;
 /// Samples between mel frames (10 ms).
 pub const HOP: usize = 160;
 /// Samples per mel frame's window (25 ms), centred on the frame's time.

@@ -10,8 +10,8 @@ use std::sync::Arc;
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
 
-/// The sample rate the front end takes.
-pub const SAMPLE_RATE: u32 = 16_000;
+/// The sample rate the front end takes: xsheet's one rate.
+pub use xsheet_core::audio::SAMPLE_RATE;
 /// Samples per frame (25 ms).
 pub const WINDOW: usize = 400;
 /// Samples between frames (10 ms).

@@ -19,7 +19,7 @@ use crate::decoder::{Decoder, DecoderConfig};
 use crate::frontend::{FrontEnd, HOP, WINDOW};
 use crate::network::{Input, Network, WhisperFront};
 
-const RATE: f64 = 16_000.0;
+use xsheet_core::audio::SAMPLE_RATE_F64 as RATE;
 
 /// What turns samples into the network's input frames. (The log-mel front end's 1.3 kB are
 /// kept inline: one source holds one front end, for its whole life.)

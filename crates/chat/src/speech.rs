@@ -232,7 +232,7 @@ fn run(
             // The recording as a speech timed by the ears.
             let speech = Speech {
                 samples: xsheet_core::audio::to_i16(&heard),
-                rate: 16_000,
+                rate: xsheet_core::audio::SAMPLE_RATE,
                 cuts: synced.cuts,
                 timing: Timing::Aligned,
                 warnings,

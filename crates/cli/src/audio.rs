@@ -132,7 +132,8 @@ pub fn show_progress(
     progress: ProgressMode,
 ) -> Result<Option<indicatif::ProgressBar>> {
     // The header now (a file that is no WAV fails here, before the models work).
-    let duration = xsheet::decode::WavSource::open(path)?.info().output_len() as f64 / 16_000.0;
+    let duration = xsheet::decode::WavSource::open(path)?.info().output_len() as f64
+        / xsheet::core::audio::SAMPLE_RATE_F64;
     let show = match progress {
         ProgressMode::Auto if std::io::stderr().is_terminal() && duration > 30.0 => {
             ProgressMode::Bar

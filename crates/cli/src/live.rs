@@ -208,7 +208,7 @@ pub fn live(args: LiveArgs) -> Result<()> {
         eprintln!(
             "xsheet live: {} reconnects; {:.2} s of silence filled the gaps",
             stats.reconnects,
-            stats.gap_samples as f64 / 16_000.0
+            stats.gap_samples as f64 / xsheet::core::audio::SAMPLE_RATE_F64
         );
     }
     if args.monitor {

@@ -72,10 +72,14 @@ mod source;
 pub use encode::encode_wav_16bit;
 pub use level::{is_silent, peak, peak_dbfs, to_i16, SILENCE_DBFS};
 pub use resample::{Resampler16k, DEFAULT_CHUNK};
-pub use source::{read_all_16k, read_bytes_16k, Audio, Container, WavInfo, WavSource, READ_FRAMES};
+pub use source::{
+    read_all_16k, read_bytes_16k, Container, Recording, WavInfo, WavSource, READ_FRAMES,
+};
 
 /// The rate everything comes out at, in Hz.
-pub const TARGET_RATE: u32 = 16_000;
+
+/// The rate every file is resampled to: [`xsheet_core::audio::SAMPLE_RATE`], 16 kHz.
+pub use xsheet_core::audio::SAMPLE_RATE;
 
 /// The lowest input rate read, in Hz.
 pub const MIN_RATE: u32 = 8_000;

@@ -4,7 +4,7 @@ use audioadapter_buffers::direct::InterleavedSlice;
 use rubato::{Fft, FixedSync, Resampler};
 use xsheet_core::{Error, Result};
 
-use crate::{MAX_RATE, MIN_RATE, TARGET_RATE};
+use crate::{MAX_RATE, MIN_RATE, SAMPLE_RATE};
 
 /// The input chunk (in frames) that [`Resampler16k::new`] aims for: about 21 ms at 48 kHz.
 pub const DEFAULT_CHUNK: usize = 1024;
@@ -96,9 +96,9 @@ fn gcd(mut a: u64, mut b: u64) -> u64 {
 /// an even number of the smallest whole-ratio blocks (a 7-smooth number of them), so that the filter's centre, half a chunk
 /// in, falls on a whole output sample and the delay is exactly `chunk_out / 2`.
 pub(crate) fn plan(rate: u32, chunk: usize) -> (usize, usize) {
-    let g = gcd(u64::from(rate), u64::from(TARGET_RATE)).max(1);
+    let g = gcd(u64::from(rate), u64::from(SAMPLE_RATE)).max(1);
     let in_min = (u64::from(rate) / g).max(1) as usize;
-    let out_min = (u64::from(TARGET_RATE) / g) as usize;
+    let out_min = (u64::from(SAMPLE_RATE) / g) as usize;
     let mut k = chunk.div_ceil(in_min).max(2);
     // Even, and with no prime factor above 7, so that the FFT sizes (2 × chunk) stay fast.
     while k % 2 == 1 || !is_7_smooth(k) {
@@ -119,7 +119,7 @@ fn is_7_smooth(mut n: usize) -> bool {
 /// `round(frames × 16000 / rate)`, halves rounded up.
 pub(crate) fn output_len_for(frames: u64, rate: u32) -> u64 {
     let rate = u128::from(rate.max(1));
-    ((u128::from(frames) * u128::from(TARGET_RATE) + rate / 2) / rate) as u64
+    ((u128::from(frames) * u128::from(SAMPLE_RATE) + rate / 2) / rate) as u64
 }
 
 fn clamp_unit(x: f32) -> f32 {
@@ -154,7 +154,7 @@ impl Resampler16k {
         if chunk == 0 {
             return Err(Error::Config("resampler: a chunk of 0 frames".into()));
         }
-        let engine = if rate == TARGET_RATE {
+        let engine = if rate == SAMPLE_RATE {
             None
         } else {
             Some(Engine::new(rate, chunk)?)
@@ -382,7 +382,7 @@ impl Engine {
         let (chunk_in, chunk_out) = plan(rate, chunk);
         let fft = Fft::<f32>::new(
             rate as usize,
-            TARGET_RATE as usize,
+            SAMPLE_RATE as usize,
             chunk_in,
             1,
             1,

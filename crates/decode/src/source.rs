@@ -11,7 +11,7 @@ use xsheet_core::{Error, Location, Result, Warning};
 use crate::header::{self, HeaderError, Layout};
 use crate::ogg::{self, OggDecoder};
 use crate::resample::{output_len_for, plan};
-use crate::{Resampler16k, SampleFormat, TARGET_RATE};
+use crate::{Resampler16k, SampleFormat, SAMPLE_RATE};
 
 /// The frames decoded at a time by [`WavSource::read_chunk`].
 pub const READ_FRAMES: usize = 4096;
@@ -129,16 +129,16 @@ impl fmt::Display for WavInfo {
 
 /// A whole file at 16 kHz mono, from [`read_all_16k`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct Audio {
+pub struct Recording {
     /// The samples, in [-1, 1].
     pub samples: Vec<f32>,
-    /// Always [`TARGET_RATE`], 16000 Hz.
+    /// Always [`SAMPLE_RATE`], 16000 Hz.
     pub rate: u32,
     /// What the file was.
     pub source: WavInfo,
 }
 
-impl Audio {
+impl Recording {
     /// The length in seconds.
     pub fn duration_secs(&self) -> f64 {
         self.samples.len() as f64 / f64::from(self.rate.max(1))
@@ -166,7 +166,7 @@ impl Audio {
     }
 
     /// What was not right in the file but could be read past (a truncated data chunk, say),
-    /// each naming the file: [`WavInfo::warnings`] of [`Audio::source`].
+    /// each naming the file: [`WavInfo::warnings`] of [`Recording::source`].
     pub fn warnings(&self) -> &[Warning] {
         &self.source.warnings
     }
@@ -174,29 +174,29 @@ impl Audio {
 
 /// Reads a whole WAV file as 16 kHz mono. Fine for utterance-length files; for long ones, stream
 /// with [`WavSource`].
-pub fn read_all_16k(path: impl AsRef<Path>) -> Result<Audio> {
+pub fn read_all_16k(path: impl AsRef<Path>) -> Result<Recording> {
     read_all(WavSource::open(path)?)
 }
 
 /// Reads a whole WAV or Ogg Vorbis file held in memory (a speech engine's output, an upload) as
 /// 16 kHz mono; `name` is what errors and warnings call it.
-pub fn read_bytes_16k(bytes: Vec<u8>, name: impl Into<PathBuf>) -> Result<Audio> {
+pub fn read_bytes_16k(bytes: Vec<u8>, name: impl Into<PathBuf>) -> Result<Recording> {
     read_all(WavSource::from_reader(Cursor::new(bytes), name)?)
 }
 
-fn read_all(mut source: WavSource) -> Result<Audio> {
+fn read_all(mut source: WavSource) -> Result<Recording> {
     let len = usize::try_from(source.info().output_len()).unwrap_or(usize::MAX);
     // A WAV's length is bounded by its bytes; an Ogg file's comes from a granule position that
     // a damaged file can make huge, so for it the room reserved is at most ten minutes.
     let cap = match source.info().container {
         Container::Wav => 1 << 30,
-        _ => TARGET_RATE as usize * 600,
+        _ => SAMPLE_RATE as usize * 600,
     };
     let mut samples = Vec::with_capacity(len.saturating_add(16).min(cap));
     while source.read_chunk(&mut samples)? > 0 {}
-    Ok(Audio {
+    Ok(Recording {
         samples,
-        rate: TARGET_RATE,
+        rate: SAMPLE_RATE,
         source: source.info,
     })
 }
@@ -418,7 +418,7 @@ impl WavSource {
 
     /// [`resampler_delay`](Self::resampler_delay) in 16 kHz samples.
     pub fn resampler_delay_samples(&self) -> usize {
-        if self.info.sample_rate == TARGET_RATE {
+        if self.info.sample_rate == SAMPLE_RATE {
             0
         } else {
             plan(self.info.sample_rate, FILE_CHUNK).1 / 2

@@ -6,8 +6,8 @@ mod common;
 use std::path::Path;
 
 use common::*;
-use xsheet_decode::{read_all_16k, WavSource};
 use xsheet_core::Error;
+use xsheet_decode::{read_all_16k, WavSource};
 
 /// A small valid file: 0.1 s of the test signal, 16-bit mono at 22.05 kHz.
 fn valid() -> Vec<u8> {

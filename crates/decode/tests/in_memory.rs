@@ -5,8 +5,8 @@
 mod common;
 
 use common::{build_wav, TempDir, WavHeader};
-use xsheet_decode::{encode_wav_16bit, read_bytes_16k, WavSource};
 use xsheet_core::Error;
+use xsheet_decode::{encode_wav_16bit, read_bytes_16k, WavSource};
 
 #[test]
 fn encoded_speech_reads_back_sample_for_sample() {

@@ -7,8 +7,8 @@ mod common;
 use std::path::PathBuf;
 
 use common::TempDir;
-use xsheet_decode::{read_all_16k, Container, WavSource};
 use xsheet_core::Error;
+use xsheet_decode::{read_all_16k, Container, WavSource};
 
 fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -4,8 +4,8 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use crossbeam_channel::{SendTimeoutError, Sender};
-use xsheet_decode::Resampler16k;
 use xsheet_core::{Error, Result};
+use xsheet_decode::Resampler16k;
 
 use crate::sink::{Failure, SinkReader};
 use crate::Chunk16k;

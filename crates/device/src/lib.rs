@@ -29,8 +29,8 @@ use std::time::{Duration, Instant};
 
 use cpal::traits::{DeviceTrait, HostTrait, StreamTrait};
 use crossbeam_channel::{Receiver, RecvTimeoutError};
-use xsheet_decode::{Resampler16k, MAX_RATE, MIN_RATE, TARGET_RATE};
 use xsheet_core::{Error, Result};
+use xsheet_decode::{Resampler16k, MAX_RATE, MIN_RATE, SAMPLE_RATE};
 
 mod consumer;
 mod file;
@@ -376,7 +376,7 @@ pub(crate) fn stream_config(
             (
                 cpal::StreamConfig {
                     channels: 1,
-                    sample_rate: TARGET_RATE,
+                    sample_rate: SAMPLE_RATE,
                     buffer_size: cpal::BufferSize::Default,
                 },
                 SampleFormat::F32,
@@ -636,12 +636,12 @@ impl LiveInput {
                     let began = c
                         .captured_at
                         .checked_sub(Duration::from_secs_f64(
-                            c.samples.len() as f64 / f64::from(TARGET_RATE),
+                            c.samples.len() as f64 / f64::from(SAMPLE_RATE),
                         ))
                         .unwrap_or(c.captured_at);
                     let gap = match self.last_at {
                         Some(at) => (began.saturating_duration_since(at).as_secs_f64()
-                            * f64::from(TARGET_RATE))
+                            * f64::from(SAMPLE_RATE))
                         .round() as u64,
                         None => 0,
                     };
@@ -733,7 +733,7 @@ impl LiveInput {
                 drop(fresh);
                 let attempts = outage.attempts;
                 let gap =
-                    (outage.end_at.elapsed().as_secs_f64() * f64::from(TARGET_RATE)).round() as u64;
+                    (outage.end_at.elapsed().as_secs_f64() * f64::from(SAMPLE_RATE)).round() as u64;
                 self.last_end = outage.end;
                 self.last_at = Some(outage.end_at);
                 self.offset = outage.end;

@@ -24,8 +24,8 @@ use cpal::traits::{DeviceTrait, StreamTrait};
 use cpal::{FromSample, Sample, SampleFormat};
 use crossbeam_queue::ArrayQueue;
 use rubato::{Fft, FixedSync, Resampler};
-use xsheet_decode::{MAX_RATE, MIN_RATE, TARGET_RATE};
 use xsheet_core::{Error, Result};
+use xsheet_decode::{MAX_RATE, MIN_RATE, SAMPLE_RATE};
 
 use crate::sink::{Failure, Shared};
 use crate::{cpal_error, device_name, find_device, stream_config, Chunk16k, Direction, Wanted};
@@ -206,11 +206,11 @@ fn gcd(mut a: u64, mut b: u64) -> u64 {
 impl Upsampler {
     /// `None` when the device runs at 16 kHz.
     fn new(rate: u32) -> Result<Option<Upsampler>> {
-        if rate == TARGET_RATE {
+        if rate == SAMPLE_RATE {
             return Ok(None);
         }
-        let g = gcd(u64::from(rate), u64::from(TARGET_RATE)).max(1);
-        let in_min = (u64::from(TARGET_RATE) / g) as usize;
+        let g = gcd(u64::from(rate), u64::from(SAMPLE_RATE)).max(1);
+        let in_min = (u64::from(SAMPLE_RATE) / g) as usize;
         let out_min = (u64::from(rate) / g) as usize;
         // At least 10 ms in, an even number of whole-ratio blocks.
         let mut k = 160usize.div_ceil(in_min).max(2);
@@ -219,7 +219,7 @@ impl Upsampler {
         }
         let (chunk_in, chunk_out) = (k * in_min, k * out_min);
         let fft = Fft::<f32>::new(
-            TARGET_RATE as usize,
+            SAMPLE_RATE as usize,
             rate as usize,
             chunk_in,
             1,
@@ -372,7 +372,7 @@ impl Monitor {
         let rate = f64::from(self.info.rate);
         if self.next.is_none() {
             let age = chunk.captured_at.elapsed().as_secs_f64()
-                + chunk.samples.len() as f64 / f64::from(TARGET_RATE);
+                + chunk.samples.len() as f64 / f64::from(SAMPLE_RATE);
             let frames = (self.delay - age - self.device_latency().as_secs_f64()) * rate
                 - self.output_delay_frames() as f64;
             let frames = if frames < 0.0 {

@@ -90,7 +90,7 @@ pub fn evaluate(
     let mut durations = Vec::with_capacity(references.len());
     for utt in corpus.utterances() {
         let info = xsheet_decode::WavSource::open(&utt.wav)?;
-        durations.push(info.info().output_len() as f64 / 16_000.0);
+        durations.push(info.info().output_len() as f64 / xsheet_core::audio::SAMPLE_RATE_F64);
     }
     let total: f64 = durations.iter().sum();
     let mut reports = Vec::new();

@@ -230,7 +230,7 @@ impl Default for LiveOptions {
             monitor: None,
             limit_seconds: None,
             keep_cuts: false,
-            push_rate: 16_000,
+            push_rate: xsheet_core::audio::SAMPLE_RATE,
             queue_seconds: None,
             stop: None,
             on_notice: None,
@@ -416,7 +416,7 @@ impl Session {
         let params = Params {
             fps,
             delay,
-            limit: limit_seconds.map(|s| (s * 16_000.0).round() as u64),
+            limit: limit_seconds.map(|s| (s * xsheet_core::audio::SAMPLE_RATE_F64).round() as u64),
             keep_cuts,
             audio_clock,
             grace: 1.0 / fps,
@@ -761,9 +761,11 @@ impl CaptureClock {
 
     /// The instant the sound at `time` seconds was captured.
     fn captured(&self, time: f64) -> Option<Instant> {
-        let s = (time * 16_000.0) as u64;
+        let s = (time * xsheet_core::audio::SAMPLE_RATE_F64) as u64;
         let &(_, end, at) = self.chunks.iter().find(|(a, b, _)| *a <= s && s < *b)?;
-        at.checked_sub(Duration::from_secs_f64((end - s) as f64 / 16_000.0))
+        at.checked_sub(Duration::from_secs_f64(
+            (end - s) as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
+        ))
     }
 }
 
@@ -818,7 +820,7 @@ impl Runner {
     /// The capture clock now: the audio heard, held back by the wall clock only when the
     /// audio is late (see the module's **Clock**).
     fn now(&self) -> f64 {
-        let heard = self.heard_end as f64 / 16_000.0;
+        let heard = self.heard_end as f64 / xsheet_core::audio::SAMPLE_RATE_F64;
         if self.params.audio_clock {
             heard
         } else {
@@ -932,7 +934,7 @@ impl Runner {
                     let message = format!(
                         "{} is back after {:.2} s ({attempts} attempts); the gap is silence",
                         self.input.info().name,
-                        gap_samples as f64 / 16_000.0
+                        gap_samples as f64 / xsheet_core::audio::SAMPLE_RATE_F64
                     );
                     self.say(&message);
                 }
@@ -943,7 +945,7 @@ impl Runner {
             let now = self.now();
             due.clear();
             self.stream.emit_due(now, &mut |f, how| due.push((f, how)));
-            let heard = self.heard_end as f64 / 16_000.0;
+            let heard = self.heard_end as f64 / xsheet_core::audio::SAMPLE_RATE_F64;
             let (fps, delay) = (self.params.fps, self.params.delay);
             self.stats.ahead_of_audio += due
                 .iter()
@@ -968,7 +970,8 @@ impl Runner {
         // Frames of the last of the audio still go out at their deadlines; at once when
         // stopping, or when the clock is the pushed audio (it has ended): nothing can change
         // them any more.
-        let total = (self.heard_end as f64 / 16_000.0 * self.params.fps).round() as u32;
+        let total = (self.heard_end as f64 / xsheet_core::audio::SAMPLE_RATE_F64 * self.params.fps)
+            .round() as u32;
         while self.stream.next_frame() < total {
             let now = if self.stopping() || self.params.audio_clock {
                 f64::from(total - 1) / self.params.fps + self.params.delay
@@ -995,7 +998,7 @@ impl Runner {
     }
 
     fn finish_stats(&mut self) {
-        self.stats.audio_seconds = self.heard_end as f64 / 16_000.0;
+        self.stats.audio_seconds = self.heard_end as f64 / xsheet_core::audio::SAMPLE_RATE_F64;
         self.stats.late_decisions = self.stream.late_decisions();
         if !self.ended {
             // Ended on an error: the counts so far.

@@ -349,7 +349,7 @@ impl Aligner {
             if speech < needed {
                 continue; // a partial path: the search did not reach the grammar's end
             }
-            let duration = samples.len() as f64 / 16_000.0;
+            let duration = samples.len() as f64 / xsheet_core::audio::SAMPLE_RATE_F64;
             if let Some(a) = build(&phones, words, required, offset, duration, self.shift) {
                 return Ok(Some(a));
             }

@@ -126,7 +126,10 @@ impl PocketSphinx {
 
     fn report(&mut self, done: usize, total: usize) {
         if let Some(p) = self.progress.as_mut() {
-            p(done as f64 / 16_000.0, total as f64 / 16_000.0);
+            p(
+                done as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
+                total as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
+            );
         }
     }
 
@@ -217,7 +220,7 @@ impl PocketSphinx {
         };
         let mut next = 0usize;
         for (k, range) in parts.iter().enumerate() {
-            let offset = range.start as f64 / 16_000.0;
+            let offset = range.start as f64 / xsheet_core::audio::SAMPLE_RATE_F64;
             let chunk = samples.read(range.clone())?;
             let chunk: &[i16] = &chunk;
             let rest = &words[next..];
@@ -268,7 +271,7 @@ impl PocketSphinx {
                 eprintln!(
                     "xsheet: utterance {k}: {:.2}-{:.2} s, words {next}+{required}..{take}: {}",
                     offset,
-                    offset + chunk.len() as f64 / 16_000.0,
+                    offset + chunk.len() as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
                     aligned
                         .as_ref()
                         .map_or("not aligned".to_string(), |a| format!(
@@ -310,7 +313,7 @@ impl PocketSphinx {
                          (its words here: \"{given}\"); {said}",
                         k + 1,
                         offset,
-                        offset + chunk.len() as f64 / 16_000.0,
+                        offset + chunk.len() as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
                     );
                     if self.strict {
                         return Err(Error::Recognizer(format!("{message} (--strict)")));
@@ -323,7 +326,7 @@ impl PocketSphinx {
                 &mut cuts,
                 piece,
                 offset,
-                offset + chunk.len() as f64 / 16_000.0,
+                offset + chunk.len() as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
             );
             self.report(range.end, levels.len);
         }
@@ -508,13 +511,18 @@ impl PocketSphinx {
                 continue;
             };
             let r = job.ranges[*range].clone();
-            let offset = r.start as f64 / 16_000.0;
+            let offset = r.start as f64 / xsheet_core::audio::SAMPLE_RATE_F64;
             self.current = Some(job.index);
             let piece = heard.and_then(|h| self.recognize_chunk(chunk, offset, h));
             self.current = None;
             match piece {
                 Ok(piece) => {
-                    append(&mut job.cuts, piece, offset, r.end as f64 / 16_000.0);
+                    append(
+                        &mut job.cuts,
+                        piece,
+                        offset,
+                        r.end as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
+                    );
                     job.left -= 1;
                     let (end, len) = (r.end, job.len);
                     self.report(end, len);
@@ -661,7 +669,8 @@ impl PocketSphinx {
             // most 5 s (their search tables run to 150 MB on a 10 s one), then the same words as
             // a prefix (a recogniser's extra words at the end dropped, with a warning).
             let aligned = if self.transcriber.is_some() {
-                let short = chunk.len() as f64 / 16_000.0 <= WIDE_BEAM_MAX_SECONDS;
+                let short = chunk.len() as f64 / xsheet_core::audio::SAMPLE_RATE_F64
+                    <= WIDE_BEAM_MAX_SECONDS;
                 let first = if short {
                     self.aligner.align(chunk, &words, offset)?
                 } else {
@@ -682,7 +691,7 @@ impl PocketSphinx {
                                 "{:.2}-{:.2} s: the last {} words heard (\"{}\") do not fit the \
                                  audio; the first {} are aligned",
                                 offset,
-                                offset + chunk.len() as f64 / 16_000.0,
+                                offset + chunk.len() as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
                                 dropped.len(),
                                 dropped.join(" "),
                                 a.words.len()
@@ -703,7 +712,7 @@ impl PocketSphinx {
                 "{:.2}-{:.2} s: the words heard (\"{}\") do not align; its phones are decoded \
                  instead (allphone)",
                 offset,
-                offset + chunk.len() as f64 / 16_000.0,
+                offset + chunk.len() as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
                 heard
                     .iter()
                     .map(|h| h.word.as_str())
@@ -867,7 +876,7 @@ impl<'a> Pending<'a> {
             queue.push_back(Queued {
                 slot,
                 range,
-                seconds: (r.end - r.start) as f64 / 16_000.0,
+                seconds: (r.end - r.start) as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
             });
         }
     }
@@ -890,7 +899,7 @@ fn silence(offset: f64, samples: usize) -> Alignment {
         phones: vec![PhoneCut::new(
             Phone::Pau,
             offset,
-            offset + samples as f64 / 16_000.0,
+            offset + samples as f64 / xsheet_core::audio::SAMPLE_RATE_F64,
         )],
         words: Vec::new(),
     }

@@ -134,7 +134,7 @@ impl PhoneRecognizer {
     /// The phones heard in one utterance, contiguous from 0 to the end of the samples.
     pub fn phones(&mut self, samples: &[i16], offset: f64) -> Result<Vec<PhoneCut>, Error> {
         let segs = self.decoder.decode(samples)?;
-        let duration = samples.len() as f64 / 16_000.0;
+        let duration = samples.len() as f64 / xsheet_core::audio::SAMPLE_RATE_F64;
         let mut cuts: Vec<PhoneCut> = Vec::with_capacity(segs.len());
         let mut t = 0.0;
         for (i, s) in segs.iter().enumerate() {

@@ -10,8 +10,8 @@ use std::borrow::Cow;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use xsheet_decode::WavSource;
 use xsheet_core::{Error, Result};
+use xsheet_decode::WavSource;
 
 use crate::vad;
 

@@ -102,7 +102,7 @@ impl StreamingPhones {
 
     /// Seconds of audio fed.
     pub fn time(&self) -> f64 {
-        self.fed as f64 / 16_000.0
+        self.fed as f64 / xsheet_core::audio::SAMPLE_RATE_F64
     }
 
     /// Feeds samples in [-1, 1]; appends newly committed phones to `committed` and replaces
@@ -149,7 +149,7 @@ impl StreamingPhones {
         // Fed in chunks, PocketSphinx 0.8 numbers the frames of an utterance on from the last
         // one's (a whole-utterance decode starts at 0): the first segment starts the utterance.
         let frame0 = segs.first().map_or(0, |s| s.start);
-        let base = self.utt_start as f64 / 16_000.0;
+        let base = self.utt_start as f64 / xsheet_core::audio::SAMPLE_RATE_F64;
         let now_frame = ((self.fed - self.utt_start) / 160) as u32;
         let now = self.time();
         let mut restart = false;
@@ -217,7 +217,7 @@ impl StreamingSource for StreamingPhones {
 impl StreamingPhones {
     /// Drops replay audio from before the committed end (and beyond the cap).
     fn trim_replay(&mut self) {
-        let keep_from = ((self.committed_end * 16_000.0).round() as u64)
+        let keep_from = ((self.committed_end * xsheet_core::audio::SAMPLE_RATE_F64).round() as u64)
             .max(self.fed.saturating_sub(REPLAY_CAP as u64));
         while self.replay_start < keep_from && self.replay.pop_front().is_some() {
             self.replay_start += 1;
@@ -233,13 +233,13 @@ impl StreamingPhones {
         self.decoder.end()?;
         self.decoder.start()?;
         self.trim_replay();
-        let boundary = (self.committed_end * 16_000.0).round() as u64;
+        let boundary = (self.committed_end * xsheet_core::audio::SAMPLE_RATE_F64).round() as u64;
         if self.replay_start > boundary {
             // Commits lagged more than the replay holds: the gap goes to the committed phone.
             if let Some(last) = committed.last_mut() {
-                last.end = self.replay_start as f64 / 16_000.0;
+                last.end = self.replay_start as f64 / xsheet_core::audio::SAMPLE_RATE_F64;
             }
-            self.committed_end = self.replay_start as f64 / 16_000.0;
+            self.committed_end = self.replay_start as f64 / xsheet_core::audio::SAMPLE_RATE_F64;
         }
         self.utt_start = self.replay_start;
         self.committed_in_utt = 0;

@@ -80,7 +80,7 @@ impl StreamingSource for Replay {
     }
 
     fn time(&self) -> f64 {
-        self.fed as f64 / 16_000.0
+        self.fed as f64 / xsheet_core::audio::SAMPLE_RATE_F64
     }
 
     fn feed(

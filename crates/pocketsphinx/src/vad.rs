@@ -7,7 +7,7 @@ use std::ops::Range;
 pub(crate) const FRAME: usize = 160;
 
 /// The longest utterance, in samples (20 s).
-pub const MAX_UTTERANCE: usize = 20 * 16_000;
+pub const MAX_UTTERANCE: usize = 20 * xsheet_core::audio::SAMPLE_RATE as usize;
 
 /// Log energy per 10 ms frame.
 fn energies(samples: &[i16]) -> Vec<f32> {

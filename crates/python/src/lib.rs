@@ -125,7 +125,7 @@ fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
 fn duration(py: Python<'_>, audio: PathBuf) -> PyResult<f64> {
     errors::detached(py, move || {
         let source = xsheet::decode::WavSource::open(&audio)?;
-        Ok(source.info().output_len() as f64 / 16_000.0)
+        Ok(source.info().output_len() as f64 / xsheet::core::audio::SAMPLE_RATE_F64)
     })
 }
 

@@ -124,7 +124,7 @@ impl Engine for Espeak {
         crate::tag_words(&mut cuts, text, &mut warnings)?;
         Ok(Speech {
             samples,
-            rate: 16_000,
+            rate: xsheet_core::audio::SAMPLE_RATE,
             cuts,
             timing: Timing::Aligned,
             warnings,

@@ -231,7 +231,7 @@ impl Piper {
         let samples = to_16k(&audio, config.rate)?;
         let mut speech = Speech {
             samples,
-            rate: 16_000,
+            rate: xsheet_core::audio::SAMPLE_RATE,
             cuts,
             timing: Timing::Engine,
             warnings,

@@ -113,7 +113,8 @@ fn festival_timings_agree_with_a_forced_alignment_of_its_wave() {
         return;
     }
     let mut aligner =
-        xsheet_pocketsphinx::PocketSphinx::new(xsheet_pocketsphinx::Recognizer::Words).expect("aligner");
+        xsheet_pocketsphinx::PocketSphinx::new(xsheet_pocketsphinx::Recognizer::Words)
+            .expect("aligner");
     let mut total = xsheet_eval::metrics::BoundaryCounts::default();
     for voice in &voices {
         let mut counts = xsheet_eval::metrics::BoundaryCounts::default();

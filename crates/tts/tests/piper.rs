@@ -160,7 +160,8 @@ fn piper_cuts_agree_with_a_forced_alignment_of_its_wave() {
         return;
     };
     let mut aligner =
-        xsheet_pocketsphinx::PocketSphinx::new(xsheet_pocketsphinx::Recognizer::Words).expect("aligner");
+        xsheet_pocketsphinx::PocketSphinx::new(xsheet_pocketsphinx::Recognizer::Words)
+            .expect("aligner");
     let mut counts = xsheet_eval::metrics::BoundaryCounts::default();
     for text in SENTENCES {
         let speech = piper.speak(text, None).expect("speech");

@@ -162,7 +162,7 @@ pub fn convert(model: &Ct2Model, vocabulary: &str, ftype: FileType) -> Result<Gg
     norm(&floats, &mut put, "decoder/layer_norm", "decoder.ln")?;
 
     let tokens = byte_tokens(vocabulary)?;
-    let filters = mel_filters(16_000.0, 400, hparams.n_mels);
+    let filters = mel_filters(xsheet_core::audio::SAMPLE_RATE_F64, 400, hparams.n_mels);
     Ok(GgmlModel {
         hparams,
         n_mel: hparams.n_mels,

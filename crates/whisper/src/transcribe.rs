@@ -28,7 +28,7 @@ pub const GAP: f64 = 1.0;
 pub const TAIL: f64 = 1.5;
 /// How much of the 30 s window is filled with utterances and the gaps between them.
 pub const WINDOW_FILL: f64 = 29.5;
-const RATE: f64 = 16_000.0;
+use xsheet_core::audio::SAMPLE_RATE_F64 as RATE;
 
 /// How Whisper runs.
 #[derive(Debug, Clone)]

@@ -151,9 +151,9 @@
 //! ```
 
 pub use xsheet_avatar as avatar;
-pub use xsheet_decode as decode;
 pub use xsheet_core as core;
 pub use xsheet_cuts as cuts;
+pub use xsheet_decode as decode;
 pub use xsheet_export as export;
 pub use xsheet_render as render;
 pub use xsheet_rules as rules;
@@ -162,10 +162,10 @@ pub use xsheet_rules as rules;
 pub use xsheet_acoustic as acoustic;
 #[cfg(feature = "chat")]
 pub use xsheet_chat as chat;
-#[cfg(feature = "eval")]
-pub use xsheet_eval as eval;
 #[cfg(feature = "device")]
 pub use xsheet_device as device;
+#[cfg(feature = "eval")]
+pub use xsheet_eval as eval;
 #[cfg(feature = "pipeline")]
 pub use xsheet_pipeline as pipeline;
 #[cfg(feature = "pocketsphinx")]
