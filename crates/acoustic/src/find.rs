@@ -219,6 +219,23 @@ impl std::str::FromStr for Spec {
     }
 }
 
+/// The name again, as [`FromStr`](std::str::FromStr) takes it: `acoustic:NAME` and the settings
+/// the name gave, in their order.
+impl std::fmt::Display for Spec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{PREFIX}:{}", self.model)?;
+        for k in &self.given {
+            match *k {
+                "lag" => write!(f, ",lag={}", self.decoder.lag)?,
+                "min" => write!(f, ",min={}", self.decoder.min_frames)?,
+                "penalty" => write!(f, ",penalty={}", self.decoder.switch_penalty)?,
+                _ => write!(f, ",scale={}", self.decoder.scale)?,
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Spec {
     /// The streaming source it names: the model found by name ([`find_model`]) and the
     /// decoder, with the settings given in the name over the model file's own.

@@ -41,7 +41,8 @@ pub struct SourceArgs {
 pub struct EarsArgs {
     /// Without a transcript: auto (Whisper when its model is installed, else words; the
     /// default), whisper (Whisper's words, aligned), words (PocketSphinx's word decoder, then
-    /// phone alignment), phones (allphone decoding, less accurate), or acoustic / acoustic:NAME
+    /// phone alignment), allphone (or phones: allphone decoding, less accurate), or acoustic /
+    /// acoustic:NAME
     /// (the streaming acoustic model of models/acoustic/ over the whole file; decoder settings
     /// may follow: acoustic:NAME,lag=6,min=3,penalty=4,scale=1).
     #[arg(long, default_value = "auto")]

@@ -76,8 +76,6 @@ pub use source::{
     read_all_16k, read_bytes_16k, Container, Recording, WavInfo, WavSource, READ_FRAMES,
 };
 
-/// The rate everything comes out at, in Hz.
-
 /// The rate every file is resampled to: [`xsheet_core::audio::SAMPLE_RATE`], 16 kHz.
 pub use xsheet_core::audio::SAMPLE_RATE;
 

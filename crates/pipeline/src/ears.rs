@@ -1,7 +1,6 @@
 //! The ears: the phoneme source, chosen by name, and the cuts of many files in one run.
 
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
 use xsheet_acoustic::AcousticRecognizer;
 use xsheet_core::{Cuts, Error};
@@ -9,47 +8,14 @@ use xsheet_pocketsphinx::external::External;
 use xsheet_pocketsphinx::{Audio, Input, InputSource, PhonemeSource, PocketSphinx, Recognizer};
 use xsheet_whisper::{Whisper, WhisperOptions, Window};
 
-/// Which recogniser hears speech that comes without a transcript.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub enum RecognizerChoice {
-    /// Whisper when its model is installed, else PocketSphinx's words (saying so).
-    #[default]
-    Auto,
-    /// Whisper's words, timed by the PocketSphinx aligner; an error if the model is missing.
-    Whisper,
-    /// PocketSphinx's word decoder with its trigram model, then the aligner.
-    Words,
-    /// PocketSphinx's allphone decoder.
-    Phones,
-    /// The streaming acoustic model of `models/acoustic/`, run over each whole file: `acoustic`,
-    /// `acoustic:NAME`, with any decoder settings ([`xsheet_acoustic::Spec`]). Audio with a
-    /// transcript is aligned by PocketSphinx as with the others.
-    Acoustic(xsheet_acoustic::Spec),
-}
-
-impl FromStr for RecognizerChoice {
-    type Err = Error;
-
-    fn from_str(s: &str) -> Result<Self, Error> {
-        match s {
-            "auto" => Ok(RecognizerChoice::Auto),
-            "whisper" => Ok(RecognizerChoice::Whisper),
-            "words" => Ok(RecognizerChoice::Words),
-            "phones" => Ok(RecognizerChoice::Phones),
-            s if xsheet_acoustic::is_acoustic(s) => Ok(RecognizerChoice::Acoustic(s.parse()?)),
-            _ => Err(Error::Config(format!(
-                "unknown recognizer '{s}' (known: auto, whisper, words, phones, acoustic, \
-                 acoustic:NAME)"
-            ))),
-        }
-    }
-}
+use crate::registry::RecognizerName;
 
 /// How the ears are set up.
 #[derive(Debug, Clone, Default)]
 pub struct EarsOptions {
-    /// The recogniser for audio without a transcript.
-    pub recognizer: RecognizerChoice,
+    /// The recogniser for audio without a transcript ([`RecognizerName`], by the registry's
+    /// names).
+    pub recognizer: RecognizerName,
     /// The Whisper model: a name (`tiny.en`, `base`) or a ggml file; `None` for tiny.en.
     pub model: Option<String>,
     /// Threads for Whisper (0: one).
@@ -134,7 +100,7 @@ impl Ears {
             window: options.window,
         };
         let (recognizer, whisper) = match &options.recognizer {
-            RecognizerChoice::Acoustic(spec) => {
+            RecognizerName::Acoustic(spec) => {
                 let recognizer = Box::new(AcousticRecognizer::new(spec.source()?));
                 let mut aligner = PocketSphinx::new(Recognizer::Words)?;
                 aligner.strict = options.strict;
@@ -147,10 +113,10 @@ impl Ears {
                     notices,
                 });
             }
-            RecognizerChoice::Phones => (Recognizer::Phones, None),
-            RecognizerChoice::Words => (Recognizer::Words, None),
-            RecognizerChoice::Whisper => (Recognizer::Words, Some(Whisper::new(whisper_options)?)),
-            RecognizerChoice::Auto => match Whisper::new(whisper_options) {
+            RecognizerName::Allphone => (Recognizer::Phones, None),
+            RecognizerName::Words => (Recognizer::Words, None),
+            RecognizerName::Whisper => (Recognizer::Words, Some(Whisper::new(whisper_options)?)),
+            RecognizerName::Auto => match Whisper::new(whisper_options) {
                 Ok(w) => (Recognizer::Words, Some(w)),
                 Err(xsheet_whisper::Error::Missing(why)) if options.model.is_none() => {
                     notices.push(format!(
@@ -417,20 +383,20 @@ mod tests {
 
     #[test]
     fn acoustic_recognisers_are_chosen_by_name() {
-        let c: RecognizerChoice = "acoustic:gru-r3,lag=4".parse().expect("acoustic");
+        let c: RecognizerName = "acoustic:gru-r3,lag=4".parse().expect("acoustic");
         match c {
-            RecognizerChoice::Acoustic(spec) => {
+            RecognizerName::Acoustic(spec) => {
                 assert_eq!(spec.model, "gru-r3");
                 assert_eq!(spec.decoder.lag, 4);
             }
             other => panic!("{other:?}"),
         }
         assert!(matches!(
-            "acoustic".parse::<RecognizerChoice>(),
-            Ok(RecognizerChoice::Acoustic(_))
+            "acoustic".parse::<RecognizerName>(),
+            Ok(RecognizerName::Acoustic(_))
         ));
         let e = "acoustic,bogus=1"
-            .parse::<RecognizerChoice>()
+            .parse::<RecognizerName>()
             .expect_err("bad setting");
         assert!(e.to_string().contains("bogus"), "{e}");
         // A model that is not installed is said when the ears load, naming where it looked.

@@ -7,11 +7,11 @@
 //! through a speech engine to speech and frames.
 //!
 //! ```
-//! use xsheet_pipeline::{Ears, EarsOptions, Job, RecognizerChoice};
+//! use xsheet_pipeline::{Ears, EarsOptions, Job, RecognizerName};
 //!
-//! // PocketSphinx's own words here; `RecognizerChoice::Auto` (the default) takes Whisper when
+//! // PocketSphinx's own words here; `RecognizerName::Auto` (the default) takes Whisper when
 //! // its model is installed.
-//! let options = EarsOptions { recognizer: RecognizerChoice::Words, ..EarsOptions::default() };
+//! let options = EarsOptions { recognizer: RecognizerName::Words, ..EarsOptions::default() };
 //! let mut ears = Ears::new(&options)?;
 //! let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
 //! let jobs: Vec<Job> = ["love", "tom"]
@@ -31,8 +31,10 @@
 pub mod ears;
 pub mod eval;
 pub mod live;
+pub mod registry;
 pub mod say;
 pub mod sync;
 
-pub use ears::{Ears, EarsOptions, FileCuts, Job, RecognizerChoice};
+pub use ears::{Ears, EarsOptions, FileCuts, Job};
+pub use registry::RecognizerName;
 pub use sync::{sync_file, Progress, SyncOptions, Synced, Syncer};

@@ -77,9 +77,10 @@ use xsheet_core::{Error, Frame, PhoneCut};
 use xsheet_device::{
     Chunk16k, InputInfo, LiveConfig, LiveInput, Monitor, MonitorConfig, OutputInfo, Pusher, Recv,
 };
-use xsheet_pocketsphinx::stream::StreamingPhones;
 use xsheet_pocketsphinx::streaming::StreamingSource;
 use xsheet_rules::DelayedStream;
+
+use crate::registry::RecognizerName;
 pub use xsheet_rules::{Config, Fallback, Provenance};
 
 /// Where the live audio comes from.
@@ -101,9 +102,9 @@ pub enum LiveRecognizer {
     /// ([`xsheet_acoustic::model_for_delay`]: PocketSphinx's allphone below 80 ms,
     /// `whisper-probe-h40` from 80 to 140 ms, `whisper-probe` from 140 ms), and allphone, said
     /// in a notice, where the acoustic model cannot be loaded (the Whisper model not installed);
-    /// `pocketsphinx-allphone` (or `allphone`), PocketSphinx's allphone search;
-    /// `acoustic` or `acoustic:NAME` (with decoder settings, `acoustic:NAME,lag=6`), the
-    /// acoustic model of `models/acoustic/` ([`xsheet_acoustic::Spec`]).
+    /// `allphone` (or `pocketsphinx-allphone`), PocketSphinx's allphone search; `acoustic` or
+    /// `acoustic:NAME` (with decoder settings, `acoustic:NAME,lag=6`), the acoustic model of
+    /// `models/acoustic/` ([`xsheet_acoustic::Spec`]): the registry's names ([`RecognizerName`]).
     Named(String),
     /// Any streaming source (a [`Replay`](xsheet_pocketsphinx::streaming::Replay) of known cuts,
     /// say).
@@ -125,57 +126,25 @@ impl std::fmt::Debug for LiveRecognizer {
     }
 }
 
-/// The name of PocketSphinx's allphone streaming recogniser.
-pub const ALLPHONE: &str = "pocketsphinx-allphone";
+pub use crate::registry::ALLPHONE;
 
-/// The name of the default streaming recogniser: the acoustic model for the delay, or allphone
-/// where it cannot be loaded (see [`LiveRecognizer::Named`]).
+/// The name of the default streaming recogniser (see [`RecognizerName::Auto`]).
 pub const AUTO: &str = "auto";
 
 impl LiveRecognizer {
-    /// The recogniser itself (a named one is loaded now), for a session at delay `delay`
-    /// (seconds); a fallback (only [`AUTO`] falls back) is told to `notice`.
+    /// The recogniser itself (a named one is loaded now, by the registry:
+    /// [`RecognizerName::streaming`]), for a session at delay `delay` (seconds); a fallback (only
+    /// `auto` falls back) is told to `notice`.
     pub fn into_source(
         self,
         delay: f64,
         notice: &mut dyn FnMut(&str),
     ) -> Result<Box<dyn StreamingSource + Send>, Error> {
-        let name = match self {
-            LiveRecognizer::Source(s) => return Ok(s),
-            LiveRecognizer::Named(name) => name,
-        };
-        match name.as_str() {
-            AUTO => {
-                let Some(model) = xsheet_acoustic::model_for_delay(delay) else {
-                    // Below SHORT_DELAY allphone is right more often than any acoustic model.
-                    return allphone();
-                };
-                match xsheet_acoustic::source_by_name(&format!("acoustic:{model}")) {
-                    Ok(s) => Ok(Box::new(s)),
-                    Err(e) => {
-                        notice(&format!(
-                            "the acoustic model {model} could not be loaded ({e}); falling back \
-                             to {ALLPHONE}, right less often (give --recognizer to choose)"
-                        ));
-                        allphone()
-                    }
-                }
-            }
-            ALLPHONE | "allphone" => allphone(),
-            name if xsheet_acoustic::is_acoustic(name) => {
-                Ok(Box::new(xsheet_acoustic::source_by_name(name)?))
-            }
-            other => Err(Error::Config(format!(
-                "no streaming recogniser named '{other}' (there are '{AUTO}', '{ALLPHONE}', \
-                 'acoustic' and 'acoustic:NAME'; any other is given as a StreamingSource)"
-            ))),
+        match self {
+            LiveRecognizer::Source(s) => Ok(s),
+            LiveRecognizer::Named(name) => name.parse::<RecognizerName>()?.streaming(delay, notice),
         }
     }
-}
-
-fn allphone() -> Result<Box<dyn StreamingSource + Send>, Error> {
-    let model = xsheet_pocketsphinx::PocketSphinx::model()?;
-    Ok(Box::new(StreamingPhones::new(&model)?))
 }
 
 /// A receiver of a session's notices ([`LiveOptions::on_notice`]).

@@ -6,10 +6,10 @@
 //!
 //! ```
 //! use xsheet_pipeline::sync::{Progress, SyncOptions, Syncer};
-//! use xsheet_pipeline::{EarsOptions, RecognizerChoice};
+//! use xsheet_pipeline::{EarsOptions, RecognizerName};
 //!
 //! let options = SyncOptions {
-//!     ears: EarsOptions { recognizer: RecognizerChoice::Words, ..EarsOptions::default() },
+//!     ears: EarsOptions { recognizer: RecognizerName::Words, ..EarsOptions::default() },
 //!     ..SyncOptions::default()
 //! };
 //! let mut syncer = Syncer::new(&options)?;

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use xsheet_pipeline::{Ears, EarsOptions, RecognizerChoice};
+use xsheet_pipeline::{Ears, EarsOptions, RecognizerName};
 
 fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -15,7 +15,7 @@ fn fixture(name: &str) -> PathBuf {
 #[test]
 fn reused_ears_give_what_fresh_ones_give() {
     let options = EarsOptions {
-        recognizer: RecognizerChoice::Words,
+        recognizer: RecognizerName::Words,
         ..EarsOptions::default()
     };
     let sentences = [

@@ -8,7 +8,6 @@
 //!   heard ([`Recognizer::Words`], the default), or allphone decoding ([`Recognizer::Phones`]).
 
 use std::collections::HashMap;
-use std::str::FromStr;
 
 use xsheet_core::{Alphabet, Cuts, Error, Phone, PhoneCut, WordCut};
 use xsheet_pocketsphinx_sys::Model;
@@ -21,7 +20,8 @@ use crate::samples::Samples;
 use crate::source::{Audio, Heard, PhonemeSource, Transcriber, Utterance};
 use crate::vad;
 
-/// How to find phones when there is no transcript.
+/// How to find phones when there is no transcript (an internal switch: the names users give are
+/// the pipeline's registry's).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Recognizer {
     /// Word decoding with the language model, then phone alignment of the words: the default,
@@ -30,20 +30,6 @@ pub enum Recognizer {
     Words,
     /// Context-independent phone decoding (`-allphone`): about 50% phone error on real speech.
     Phones,
-}
-
-impl FromStr for Recognizer {
-    type Err = Error;
-
-    fn from_str(s: &str) -> Result<Self, Error> {
-        match s {
-            "words" => Ok(Recognizer::Words),
-            "phones" => Ok(Recognizer::Phones),
-            _ => Err(Error::Config(format!(
-                "unknown recognizer '{s}' (known: words, phones)"
-            ))),
-        }
-    }
 }
 
 /// How many words beyond its share an utterance may take from the transcript.

@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use xsheet_core::fs::{write_atomic, AtomicError};
 use xsheet_export::rhubarb::{self as cues_of, dat, json, tsv, xml, ShapeSet};
-use xsheet_pipeline::{EarsOptions, Job, Progress, RecognizerChoice, SyncOptions, Syncer};
+use xsheet_pipeline::{EarsOptions, Job, Progress, RecognizerName, SyncOptions, Syncer};
 
 use crate::events::{Events, Level};
 use crate::options::{ExportFormat, Options, RecognizerType};
@@ -166,8 +166,8 @@ fn process(
     let options_of_sync = SyncOptions {
         ears: EarsOptions {
             recognizer: match options.recognizer {
-                RecognizerType::PocketSphinx => RecognizerChoice::Auto,
-                RecognizerType::Phonetic => RecognizerChoice::Phones,
+                RecognizerType::PocketSphinx => RecognizerName::Auto,
+                RecognizerType::Phonetic => RecognizerName::Allphone,
             },
             threads,
             ..EarsOptions::default()
