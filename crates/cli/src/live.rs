@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, ValueEnum};
 
-use xsheet::device::{LiveConfig, MonitorConfig, Reconnect};
+use xsheet::device::{CaptureConfig, MonitorConfig, Reconnect};
 use xsheet::pipeline::live::{
     bench, Config, Fallback, LiveFrame, LiveOptions, LiveRecognizer, LiveSource, Session,
 };
@@ -121,7 +121,7 @@ pub fn live(args: LiveArgs) -> Result<()> {
         config,
         delay,
         fallback,
-        capture: LiveConfig {
+        capture: CaptureConfig {
             buffer_frames: args.period,
             sample_rate: args.rate,
             channels: args.channels,
@@ -131,7 +131,7 @@ pub fn live(args: LiveArgs) -> Result<()> {
                 FormatArg::F32 => xsheet::device::SampleFormat::F32,
             }),
             reconnect: args.reconnect.then(Reconnect::default),
-            ..LiveConfig::default()
+            ..CaptureConfig::default()
         },
         monitor: args.monitor.then(|| MonitorConfig {
             device: args.monitor_device.clone(),
@@ -303,7 +303,7 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
     } else {
         None
     };
-    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tsame_as_sync\tcpu_per_audio_s\toverruns\tfiles\tkey_as_sync\trecognizer");
+    println!("D_ms\tp50_ms\tp95_ms\tmax_ms\tsame_picture\tidentical\tkeyframe_acc\tsame_as_sync\tcpu_per_audio_s\toverruns\tfiles\tkey_as_sync\trecognizer\tload_cpu_s");
     for &d in &args.delay_ms {
         let pace = if args.audio_clock {
             bench::Pace::AudioClock
@@ -313,7 +313,7 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
         let row = bench::latency_row_paced(&wavs, d, &args.recognizer, sync.as_deref(), pace)?;
         let total = row.frames.max(1) as f64;
         println!(
-            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{}\t{:.3}\t{}\t{}\t{}\t{}",
+            "{d}\t{:.1}\t{:.1}\t{:.1}\t{:.1}%\t{:.1}%\t{}\t{}\t{:.3}\t{}\t{}\t{}\t{}\t{:.3}",
             row.p50_ms,
             row.p95_ms,
             row.max_ms,
@@ -325,7 +325,8 @@ pub fn bench_latency(args: BenchLatencyArgs) -> Result<()> {
             row.overruns,
             row.files,
             share(row.key_as_sync, row.sync_checked),
-            row.recognizer
+            row.recognizer,
+            row.load_cpu_s
         );
         if std::env::var_os("XSHEET_DEBUG").is_some() {
             let why = row.differ;

@@ -10,12 +10,14 @@ use std::path::Path;
 use xsheet_core::phoneset::{self, LabelSpan, MapOptions, Warning};
 use xsheet_core::{Alphabet, Cuts, Emotion, EmotionScope, Error, PhoneCut, WordCut};
 
-// One module per format. Each defines a unit struct implementing both traits.
+// One module per format. Each defines a unit struct implementing both traits. `source`
+// holds [`source::CutFile`], the phoneme source that reads cuts from a file.
 // (Modules are added here by the files that implement them.)
 pub mod festival;
 pub mod htk;
 pub mod json;
 pub mod mbrola;
+pub mod source;
 pub mod sphinx;
 pub mod textgrid;
 pub mod timit;

@@ -8,13 +8,13 @@ use xsheet_core::{Error, Result};
 use xsheet_decode::Resampler16k;
 
 use crate::sink::{Failure, SinkReader};
-use crate::Chunk16k;
+use crate::Chunk;
 
 /// How long the consumer sleeps when the queue is empty.
 const POLL: Duration = Duration::from_millis(1);
 
 pub(crate) enum Msg {
-    Chunk(Chunk16k),
+    Chunk(Chunk),
     Ended,
     Failed(Error),
 }
@@ -49,7 +49,7 @@ pub(crate) fn run(reader: SinkReader, mut resampler: Resampler16k, tx: Sender<Ms
             reader.recycle(block);
             match result {
                 Ok(Some((start_sample, samples))) => {
-                    if !send(Msg::Chunk(Chunk16k {
+                    if !send(Msg::Chunk(Chunk {
                         samples,
                         start_sample,
                         captured_at,
@@ -81,7 +81,7 @@ pub(crate) fn run(reader: SinkReader, mut resampler: Resampler16k, tx: Sender<Ms
             let mut out = Vec::with_capacity(resampler.max_finish_len());
             match resampler.finish(&mut out) {
                 Ok(_) if !out.is_empty() => {
-                    if !send(Msg::Chunk(Chunk16k {
+                    if !send(Msg::Chunk(Chunk {
                         samples: out,
                         start_sample,
                         captured_at: Instant::now(),

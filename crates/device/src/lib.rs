@@ -2,8 +2,8 @@
 //! as 16 kHz mono chunks with capture timestamps.
 //!
 //! ```text
-//! device / paced file ──callback──▶ CaptureSink ──ArrayQueue──▶ consumer thread ──channel──▶ LiveInput::recv_timeout
-//!   (real-time thread)   (f32, fixed chunks,       (lock-free,     (Resampler16k,            (Chunk16k)
+//! device / paced file ──callback──▶ CaptureSink ──ArrayQueue──▶ consumer thread ──channel──▶ Capture::recv_timeout
+//!   (real-time thread)   (f32, fixed chunks,       (lock-free,     (Resampler16k,            (Chunk)
 //!                         no alloc, no locks)       bounded)         gap = silence)
 //! ```
 //!
@@ -11,12 +11,12 @@
 //! device's samples to f32 into chunk buffers allocated up front, which go round between two
 //! lock-free `crossbeam_queue::ArrayQueue`s (free and filled). No allocation, no lock, no
 //! blocking, no printing. When no free buffer is left (the consumer is behind and the queue is
-//! full) the chunk is dropped and counted ([`LiveInput::overruns`]); the consumer replaces it by
+//! full) the chunk is dropped and counted ([`Capture::overruns`]); the consumer replaces it by
 //! silence so timestamps stay on the device clock. Device errors are moved into a one-slot
 //! lock-free mailbox and a flag; the consumer turns them into an [`Error`] from
-//! [`LiveInput::recv_timeout`], and the capture stops.
+//! [`Capture::recv_timeout`], and the capture stops.
 //!
-//! **Delay.** [`LiveInput::output_delay`] is what the capture path adds, in 16 kHz samples:
+//! **Delay.** [`Capture::output_delay`] is what the capture path adds, in 16 kHz samples:
 //! one capture chunk (the resampler's input chunk, about 10 ms) plus the resampler's filter
 //! delay (rubato's `output_delay()`). At 16 kHz it is 160 samples (10 ms), at 48 kHz
 //! 160 + 80 = 240 (15 ms). The consumer polls the queue every millisecond, on top.
@@ -53,7 +53,7 @@ const CHANNEL_DEPTH: usize = 64;
 
 /// A run of 16 kHz mono samples from a live input.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Chunk16k {
+pub struct Chunk {
     /// The samples, in [-1, 1].
     pub samples: Vec<f32>,
     /// The index, at 16 kHz since the stream started, of `samples[0]` (compensated for the
@@ -63,16 +63,16 @@ pub struct Chunk16k {
     pub captured_at: Instant,
 }
 
-/// What [`LiveInput::recv_timeout`] got.
+/// What [`Capture::recv_timeout`] got.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Recv {
     /// A chunk.
-    Chunk(Chunk16k),
+    Chunk(Chunk),
     /// Nothing within the timeout.
     Timeout,
     /// The input has ended (a file played to its end, or the input was stopped).
     Ended,
-    /// The device failed and [`LiveConfig::reconnect`] is set: it is being reopened (by name,
+    /// The device failed and [`CaptureConfig::reconnect`] is set: it is being reopened (by name,
     /// with backoff). The message names the device and the error.
     Lost(String),
     /// The device is back. The next chunk is the silence that fills the gap, so that the
@@ -124,7 +124,7 @@ struct Outage {
 
 /// How to open a live device. `None` fields take the device's default.
 #[derive(Debug, Clone, PartialEq)]
-pub struct LiveConfig {
+pub struct CaptureConfig {
     /// The device: its ALSA PCM name (as `xsheet devices` lists it, e.g. `hw:CARD=0,DEV=0`) or
     /// its description; `None` for the default input.
     pub device: Option<String>,
@@ -143,9 +143,9 @@ pub struct LiveConfig {
     pub reconnect: Option<Reconnect>,
 }
 
-impl Default for LiveConfig {
+impl Default for CaptureConfig {
     fn default() -> Self {
-        LiveConfig {
+        CaptureConfig {
             device: None,
             sample_rate: None,
             channels: None,
@@ -159,7 +159,7 @@ impl Default for LiveConfig {
 
 /// What a live input is reading.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct InputInfo {
+pub struct CaptureInfo {
     /// The device's name, or the file's path.
     pub name: String,
     /// The device rate.
@@ -416,21 +416,21 @@ fn plan(rate: u32, channels: u16) -> Result<(usize, Resampler16k)> {
 }
 
 /// A live 16 kHz mono input: a device or a paced file.
-pub struct LiveInput {
+pub struct Capture {
     rx: Receiver<Msg>,
     shared: Arc<Shared>,
     stream: Option<cpal::Stream>,
     threads: Vec<JoinHandle<()>>,
-    info: InputInfo,
+    info: CaptureInfo,
     delay: usize,
     ended: bool,
     /// How a device was opened (to reopen it); `None` for a file.
-    config: Option<LiveConfig>,
+    config: Option<CaptureConfig>,
     outage: Option<Outage>,
     /// Added to the start of every chunk of the current device stream (the gaps so far).
     offset: u64,
     /// A chunk held back while the gap's silence goes out first.
-    held: Option<Chunk16k>,
+    held: Option<Chunk>,
     /// Whether the current stream has delivered its first chunk since a reconnect.
     resync: bool,
     /// The end and capture time of the latest chunk given out.
@@ -443,9 +443,9 @@ pub struct LiveInput {
     past_xruns: u64,
 }
 
-impl std::fmt::Debug for LiveInput {
+impl std::fmt::Debug for Capture {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LiveInput")
+        f.debug_struct("Capture")
             .field("info", &self.info)
             .field("output_delay", &self.delay)
             .field("overruns", &self.overruns())
@@ -453,24 +453,24 @@ impl std::fmt::Debug for LiveInput {
     }
 }
 
-impl LiveInput {
-    /// Opens an input device by name (see [`LiveConfig::device`]), or the default one, at its
+impl Capture {
+    /// Opens an input device by name (see [`CaptureConfig::device`]), or the default one, at its
     /// default configuration.
-    pub fn open(device: Option<&str>) -> Result<LiveInput> {
-        Self::open_with(&LiveConfig {
+    pub fn open(device: Option<&str>) -> Result<Capture> {
+        Self::open_with(&CaptureConfig {
             device: device.map(str::to_owned),
-            ..LiveConfig::default()
+            ..CaptureConfig::default()
         })
     }
 
     /// Opens an input device as `config` says.
-    pub fn open_with(config: &LiveConfig) -> Result<LiveInput> {
+    pub fn open_with(config: &CaptureConfig) -> Result<Capture> {
         let mut input = Self::open_device(config)?;
         input.config = Some(config.clone());
         Ok(input)
     }
 
-    fn open_device(config: &LiveConfig) -> Result<LiveInput> {
+    fn open_device(config: &CaptureConfig) -> Result<Capture> {
         let host = cpal::default_host();
         let device = find_device(&host, Direction::Input, config.device.as_deref())?;
         let name = device_name(&device);
@@ -495,7 +495,7 @@ impl LiveInput {
         );
         let stream = build_stream(&device, &stream_config, format, sink, &shared)
             .map_err(|e| cpal_error(&format!("opening audio device '{name}'"), e))?;
-        let info = InputInfo {
+        let info = CaptureInfo {
             name: name.clone(),
             rate,
             channels,
@@ -512,7 +512,7 @@ impl LiveInput {
 
     /// Plays a WAV file at real-time pace through the same callback a device uses, in blocks
     /// of 10 ms.
-    pub fn from_file_paced(path: impl AsRef<Path>) -> Result<LiveInput> {
+    pub fn from_file_paced(path: impl AsRef<Path>) -> Result<Capture> {
         Self::from_file_paced_with(path, None, 50)
     }
 
@@ -522,7 +522,7 @@ impl LiveInput {
         path: impl AsRef<Path>,
         block_frames: Option<usize>,
         queue_chunks: usize,
-    ) -> Result<LiveInput> {
+    ) -> Result<Capture> {
         let path = path.as_ref();
         let f = file::open(path)?;
         let (chunk_frames, resampler) = plan(f.rate, f.channels)?;
@@ -532,7 +532,7 @@ impl LiveInput {
             queue_chunks,
             Arc::clone(&shared),
         );
-        let info = InputInfo {
+        let info = CaptureInfo {
             name: path.display().to_string(),
             rate: f.rate,
             channels: f.channels,
@@ -556,12 +556,12 @@ impl LiveInput {
     /// [`Pusher`] (real-time safe, like a device callback), and come out of this input as
     /// 16 kHz chunks, resampled by the consumer thread. The queue holds `queue_chunks` chunks of
     /// about 10 ms; [`Pusher::finish`] ends the input.
-    pub fn pushed(rate: u32, queue_chunks: usize) -> Result<(LiveInput, Pusher)> {
+    pub fn pushed(rate: u32, queue_chunks: usize) -> Result<(Capture, Pusher)> {
         let (chunk_frames, resampler) = plan(rate, 1)?;
         let shared = Arc::new(Shared::new());
         let (sink, reader) =
             CaptureSink::with_shared(chunk_frames, queue_chunks, Arc::clone(&shared));
-        let info = InputInfo {
+        let info = CaptureInfo {
             name: "pushed samples".into(),
             rate,
             channels: 1,
@@ -575,9 +575,9 @@ impl LiveInput {
     fn start(
         reader: SinkReader,
         resampler: Resampler16k,
-        info: InputInfo,
+        info: CaptureInfo,
         shared: Arc<Shared>,
-    ) -> Result<LiveInput> {
+    ) -> Result<Capture> {
         let delay = resampler.output_delay_samples()
             + resampler.output_len(info.chunk_frames as u64) as usize;
         let (tx, rx) = crossbeam_channel::bounded(CHANNEL_DEPTH);
@@ -591,7 +591,7 @@ impl LiveInput {
                 at: xsheet_core::Location::default(),
                 source: e,
             })?;
-        Ok(LiveInput {
+        Ok(Capture {
             rx,
             shared,
             stream: None,
@@ -615,7 +615,7 @@ impl LiveInput {
 
     /// The next chunk, waiting at most `timeout`. A device or file error comes back once as
     /// `Err` (the capture has stopped); after that, and after the end, [`Recv::Ended`]. With
-    /// [`LiveConfig::reconnect`], a device error comes back as [`Recv::Lost`] instead, then
+    /// [`CaptureConfig::reconnect`], a device error comes back as [`Recv::Lost`] instead, then
     /// [`Recv::Reconnected`] once the device is reopened.
     pub fn recv_timeout(&mut self, timeout: Duration) -> Result<Recv> {
         if let Some(c) = self.held.take() {
@@ -649,7 +649,7 @@ impl LiveInput {
                     c.start_sample += gap;
                     self.gap_samples += gap;
                     if gap > 0 {
-                        let silence = Chunk16k {
+                        let silence = Chunk {
                             samples: vec![0.0; gap as usize],
                             start_sample: self.last_end,
                             captured_at: began,
@@ -691,7 +691,7 @@ impl LiveInput {
         }
     }
 
-    fn deliver(&mut self, c: Chunk16k) -> Chunk16k {
+    fn deliver(&mut self, c: Chunk) -> Chunk {
         self.last_end = c.start_sample + c.samples.len() as u64;
         self.last_at = Some(c.captured_at);
         c
@@ -802,7 +802,7 @@ impl LiveInput {
     }
 
     /// What is being read.
-    pub fn info(&self) -> &InputInfo {
+    pub fn info(&self) -> &CaptureInfo {
         &self.info
     }
 
@@ -822,7 +822,7 @@ impl LiveInput {
     }
 }
 
-impl Drop for LiveInput {
+impl Drop for Capture {
     fn drop(&mut self) {
         self.stop();
     }

@@ -2,7 +2,7 @@
 //! frames, so that voice and mouth stay in sync.
 //!
 //! ```text
-//! Chunk16k ──Monitor::push──▶ Upsampler (16 kHz → device rate) ──ArrayQueue<f32>──▶ PlaybackSink::fill (callback)
+//! Chunk ──Monitor::push──▶ Upsampler (16 kHz → device rate) ──ArrayQueue<f32>──▶ PlaybackSink::fill (callback)
 //!   (pipeline thread: may allocate)                               (lock-free ring)   (real-time: no alloc, no lock)
 //! ```
 //!
@@ -28,7 +28,7 @@ use xsheet_core::{Error, Result};
 use xsheet_decode::{MAX_RATE, MIN_RATE, SAMPLE_RATE};
 
 use crate::sink::{Failure, Shared};
-use crate::{cpal_error, device_name, find_device, stream_config, Chunk16k, Direction, Wanted};
+use crate::{cpal_error, device_name, find_device, stream_config, Chunk, Direction, Wanted};
 
 /// How to open the monitor's output device. `None` fields take the device's default.
 #[derive(Debug, Clone, PartialEq)]
@@ -367,7 +367,7 @@ impl Monitor {
     /// Queues one chunk for playback. The first chunk sets the pre-fill (see the module docs);
     /// a chunk that starts after the one expected is preceded by silence for the gap. Returns an
     /// error naming the device if it has failed.
-    pub fn push(&mut self, chunk: &Chunk16k) -> Result<()> {
+    pub fn push(&mut self, chunk: &Chunk) -> Result<()> {
         self.check()?;
         let rate = f64::from(self.info.rate);
         if self.next.is_none() {

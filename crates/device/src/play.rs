@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use xsheet_core::Result;
 
 use crate::monitor::{Monitor, MonitorConfig};
-use crate::Chunk16k;
+use crate::Chunk;
 
 /// What playing did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,7 +33,7 @@ pub fn play(samples: &[f32], device: Option<&str>) -> Result<Played> {
         if let Some(wait) = due.checked_sub(started.elapsed()) {
             std::thread::sleep(wait);
         }
-        monitor.push(&Chunk16k {
+        monitor.push(&Chunk {
             samples: piece.to_vec(),
             start_sample: (k * 160) as u64,
             captured_at: Instant::now(),

@@ -8,7 +8,7 @@ use xsheet_core::{Error, Result};
 
 use crate::sink::{CaptureSink, Shared};
 
-/// The caller's end of a pushed input ([`LiveInput::pushed`](crate::LiveInput::pushed)).
+/// The caller's end of a pushed input ([`Capture::pushed`](crate::Capture::pushed)).
 ///
 /// [`push`](Self::push) may be called from an audio callback: it only takes the sink with a
 /// `try_lock` (never waiting) and calls [`CaptureSink::push`], which never allocates, locks or

@@ -7,7 +7,7 @@
 
 use std::time::{Duration, Instant};
 
-use xsheet_device::{LiveConfig, LiveInput, Recv, SampleFormat};
+use xsheet_device::{Capture, CaptureConfig, Recv, SampleFormat};
 
 const PCM: &str = "xsheet_fixture";
 
@@ -61,13 +61,13 @@ fn captures_a_file_through_an_alsa_pcm() {
 
     // The null PCM is not paced: it delivers as fast as it is read. A queue as long as the
     // file keeps all of it however far the consumer lags; later chunks may be dropped.
-    let mut input = LiveInput::open_with(&LiveConfig {
+    let mut input = Capture::open_with(&CaptureConfig {
         device: Some(PCM.into()),
         sample_rate: Some(16_000),
         channels: Some(1),
         sample_format: Some(SampleFormat::I16),
         queue_chunks: want.len() / 160 + 8,
-        ..LiveConfig::default()
+        ..CaptureConfig::default()
     })
     .expect("open the ALSA PCM");
     assert_eq!(input.info().rate, 16_000);

@@ -6,7 +6,7 @@
 //! full. The test shrinks the pipe to one page (4096 bytes, 21.3 ms of 48 kHz stereo S16) and
 //! takes 5 ms blocks from it on absolute deadlines, so output frame `k` of the file "plays" at
 //! `T0 + k / 48000`, `T0` being when the first block was read. The input is `fixtures/love.wav`
-//! played at real-time pace (`LiveInput::from_file_paced`), whose capture times are known; the
+//! played at real-time pace (`Capture::from_file_paced`), whose capture times are known; the
 //! monitor resamples it to 48 kHz and writes it to both channels as S16_LE. Cross-correlating
 //! the file with the input finds where the input starts in it, and so when it came out.
 //!
@@ -21,7 +21,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use xsheet_device::{LiveInput, Monitor, MonitorConfig, Recv, SampleFormat};
+use xsheet_device::{Capture, Monitor, MonitorConfig, Recv, SampleFormat};
 
 const PCM: &str = "xsheet_monitor";
 const RATE: u32 = 48_000;
@@ -156,7 +156,7 @@ fn the_monitor_plays_the_input_delayed_by_d_through_an_alsa_pcm() {
     // Let the stream settle (the FIFO fills with silence), as a microphone would be opened first.
     std::thread::sleep(Duration::from_millis(200));
 
-    let mut input = LiveInput::from_file_paced(fixture).expect("paced input");
+    let mut input = Capture::from_file_paced(fixture).expect("paced input");
     let mut origin: Option<Instant> = None;
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {

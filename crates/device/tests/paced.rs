@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use xsheet_device::{Chunk16k, LiveInput, Recv};
+use xsheet_device::{Capture, Chunk, Recv};
 
 fn temp_wav(name: &str, rate: u32, channels: u16, secs: f64) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("xsheet-device-{}", std::process::id()));
@@ -29,7 +29,7 @@ fn temp_wav(name: &str, rate: u32, channels: u16, secs: f64) -> PathBuf {
     path
 }
 
-fn collect(input: &mut LiveInput) -> Vec<Chunk16k> {
+fn collect(input: &mut Capture) -> Vec<Chunk> {
     let mut chunks = Vec::new();
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
@@ -46,7 +46,7 @@ fn collect(input: &mut LiveInput) -> Vec<Chunk16k> {
     }
 }
 
-fn contiguous(chunks: &[Chunk16k]) -> Vec<f32> {
+fn contiguous(chunks: &[Chunk]) -> Vec<f32> {
     let mut out = Vec::new();
     for c in chunks {
         assert_eq!(c.start_sample, out.len() as u64, "chunks are contiguous");
@@ -59,7 +59,7 @@ fn contiguous(chunks: &[Chunk16k]) -> Vec<f32> {
 fn two_seconds_take_two_seconds_and_match_the_file() {
     let path = temp_wav("two.wav", 16_000, 1, 2.0);
     let start = Instant::now();
-    let mut input = LiveInput::from_file_paced(&path).expect("open");
+    let mut input = Capture::from_file_paced(&path).expect("open");
     assert_eq!(input.output_delay_samples(), 160);
     let chunks = collect(&mut input);
     let took = start.elapsed();
@@ -79,7 +79,7 @@ fn two_seconds_take_two_seconds_and_match_the_file() {
 #[test]
 fn resampled_stereo_matches_the_batch_reader() {
     let path = temp_wav("stereo48k.wav", 48_000, 2, 0.5);
-    let mut input = LiveInput::from_file_paced_with(&path, Some(256), 50).expect("open");
+    let mut input = Capture::from_file_paced_with(&path, Some(256), 50).expect("open");
     assert_eq!(input.info().chunk_frames, 480);
     // 10 ms chunk + 5 ms filter delay.
     assert_eq!(input.output_delay_samples(), 160 + 80);
@@ -106,6 +106,6 @@ fn resampled_stereo_matches_the_batch_reader() {
 
 #[test]
 fn a_missing_file_is_a_clear_error() {
-    let e = LiveInput::from_file_paced("/nonexistent/x.wav").expect_err("no file");
+    let e = Capture::from_file_paced("/nonexistent/x.wav").expect_err("no file");
     assert!(e.to_string().contains("/nonexistent/x.wav"), "{e}");
 }

@@ -23,7 +23,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use xsheet_device::{LiveConfig, LiveInput, Reconnect, Recv, SampleFormat};
+use xsheet_device::{Capture, CaptureConfig, Reconnect, Recv, SampleFormat};
 
 const PCM: &str = "xsheet_flaky";
 
@@ -137,7 +137,7 @@ fn a_failing_alsa_device_is_reopened_and_its_timeline_continues() {
         move || copy_reader(f, c)
     });
 
-    let mut input = LiveInput::open_with(&LiveConfig {
+    let mut input = Capture::open_with(&CaptureConfig {
         device: Some(PCM.into()),
         sample_rate: Some(16_000),
         channels: Some(1),
@@ -148,7 +148,7 @@ fn a_failing_alsa_device_is_reopened_and_its_timeline_continues() {
             max_wait: Duration::from_millis(200),
             give_up_after: Some(Duration::from_secs(10)),
         }),
-        ..LiveConfig::default()
+        ..CaptureConfig::default()
     })
     .expect("open the ALSA PCM");
 

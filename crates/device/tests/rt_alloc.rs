@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use crossbeam_queue::ArrayQueue;
-use xsheet_device::{CaptureSink, LiveInput, PlaybackSink, Recv};
+use xsheet_device::{Capture, CaptureSink, PlaybackSink, Recv};
 use xsheet_test_support::alloc::{count, Counting};
 
 #[global_allocator]
@@ -147,7 +147,7 @@ fn playback_writes_mono_to_every_channel_and_skips_what_it_made_up() {
 #[test]
 fn pushing_never_allocates_even_when_the_queue_is_full() {
     // 48 kHz pushed into a queue of 8 chunks of 10 ms; the consumer thread resamples to 16 kHz.
-    let (mut input, pusher) = LiveInput::pushed(48_000, 8).expect("pushed input");
+    let (mut input, pusher) = Capture::pushed(48_000, 8).expect("pushed input");
     let block: Vec<f32> = (0..441).map(|i| (i as f32 * 0.02).sin() * 0.5).collect();
     let mut total = 0u64;
     let mut pushed = 0u64;
@@ -167,7 +167,7 @@ fn pushing_never_allocates_even_when_the_queue_is_full() {
     // A last few blocks at a pace the consumer keeps up with: the chunks lost before them are
     // filled with silence (a run of lost chunks is seen when the next one arrives).
     let mut out = 0u64;
-    let mut take = |input: &mut LiveInput, wait: Duration| loop {
+    let mut take = |input: &mut Capture, wait: Duration| loop {
         match input.recv_timeout(wait).expect("no error") {
             Recv::Chunk(c) => out = out.max(c.start_sample + c.samples.len() as u64),
             Recv::Timeout | Recv::Ended => break,

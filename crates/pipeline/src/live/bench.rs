@@ -34,8 +34,12 @@ pub struct LatencyRow {
     pub keyframe_ok: usize,
     /// See `keyframe_ok`.
     pub keyframe_checked: usize,
-    /// Process CPU seconds per second of audio.
+    /// Process CPU seconds per second of audio streamed, from each session's start (its model
+    /// loaded) to its end.
     pub cpu_per_audio_s: f64,
+    /// Process CPU seconds to start a session (load its recogniser), the mean over the files:
+    /// paid once per session, however long it runs.
+    pub load_cpu_s: f64,
     /// Capture chunks lost.
     pub overruns: u64,
     /// Files streamed.
@@ -169,9 +173,8 @@ pub fn latency_row_paced(
         ..LatencyRow::default()
     };
     let mut lat = Vec::new();
-    let (mut cpu, mut audio) = (0.0, 0.0);
+    let (mut cpu, mut load, mut audio) = (0.0, 0.0, 0.0);
     for (n, wav) in wavs.iter().enumerate() {
-        let c0 = cpu_seconds();
         let mut frames: Vec<LiveFrame> = Vec::new();
         let options = LiveOptions {
             source: match pace {
@@ -185,14 +188,19 @@ pub fn latency_row_paced(
             recognizer: super::LiveRecognizer::Named(recognizer.to_string()),
             ..LiveOptions::default()
         };
+        // Starting a session loads its model, once per session however long it runs: counted
+        // apart from the CPU the stream itself takes.
+        let c0 = cpu_seconds();
+        let mut session = super::Session::start(options)?;
+        let c1 = cpu_seconds();
+        load += c1 - c0;
         let stats = match pace {
-            Pace::RealTime => super::run(options, |f| {
+            Pace::RealTime => super::session::play_out(session, |f| {
                 frames.push(*f);
                 Ok(())
             })?,
             Pace::AudioClock => {
                 let audio = xsheet_decode::read_all_16k(wav)?;
-                let mut session = super::Session::start(options)?;
                 session.push(&audio.samples, audio.rate)?;
                 session.finish_input();
                 for f in &mut session {
@@ -203,7 +211,7 @@ pub fn latency_row_paced(
                 session.stop()?
             }
         };
-        cpu += cpu_seconds() - c0;
+        cpu += cpu_seconds() - c1;
         if !row.recognizer.split('+').any(|r| r == stats.recognizer) {
             if !row.recognizer.is_empty() {
                 row.recognizer.push('+');
@@ -284,5 +292,6 @@ pub fn latency_row_paced(
     row.p95_ms = percentile(&lat, 0.95);
     row.max_ms = lat.last().copied().unwrap_or(0.0);
     row.cpu_per_audio_s = cpu / audio.max(1e-9);
+    row.load_cpu_s = load / wavs.len().max(1) as f64;
     Ok(row)
 }

@@ -2,14 +2,14 @@
 
 use std::path::PathBuf;
 
+use xsheet_core::source::{Audio, PhonemeSource};
 use xsheet_core::{Cuts, Error};
-use xsheet_cuts::{read_file, ReadOptions};
 
-use crate::source::{Audio, PhonemeSource};
+use crate::{read_file, ReadOptions};
 
 /// Cuts from a file, in any format `xsheet_cuts` reads. The audio is not looked at.
 #[derive(Debug, Clone)]
-pub struct FileCuts {
+pub struct CutFile {
     /// The cut file.
     pub path: PathBuf,
     /// Its format, or `None` to detect it.
@@ -18,7 +18,7 @@ pub struct FileCuts {
     pub options: ReadOptions,
 }
 
-impl PhonemeSource for FileCuts {
+impl PhonemeSource for CutFile {
     fn name(&self) -> &str {
         "file"
     }
@@ -27,7 +27,7 @@ impl PhonemeSource for FileCuts {
         let mut cuts = read_file(&self.path, self.format.as_deref(), &self.options)?.cuts;
         if let Some(text) = transcript {
             if !cuts.words.is_empty() {
-                xsheet_cuts::transcript::apply_transcript(&mut cuts.words, text)?;
+                crate::transcript::apply_transcript(&mut cuts.words, text)?;
             }
         }
         Ok(cuts)
