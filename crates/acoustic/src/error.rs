@@ -76,7 +76,14 @@ impl From<Error> for xsheet_core::Error {
     fn from(e: Error) -> Self {
         match e {
             Error::Config(m) => xsheet_core::Error::Config(m),
-            other => xsheet_core::Error::Model(other.to_string()),
+            // Not installed: the message says what to install.
+            Error::Missing { .. } | Error::NotFound { .. } => {
+                xsheet_core::Error::Model(e.to_string())
+            }
+            other => xsheet_core::Error::ModelLoad {
+                message: "the acoustic model cannot be loaded".into(),
+                source: Box::new(other),
+            },
         }
     }
 }

@@ -80,7 +80,7 @@ pub fn read_png(path: &Path, what: &str) -> Result<RgbaImage, Error> {
 pub fn encode_png(img: &RgbaImage, mode: Png) -> Result<Vec<u8>, Error> {
     let (w, h) = img.dimensions();
     let mut out = Vec::new();
-    let encoding = |e: png::EncodingError| Error::Config(format!("PNG encoding failed: {e}"));
+    let encoding = |e: png::EncodingError| Error::engine("PNG encoding failed", e);
     {
         let mut enc = png::Encoder::new(&mut out, w, h);
         enc.set_compression(if mode == Png::Fast {
@@ -122,10 +122,7 @@ pub fn encode_png(img: &RgbaImage, mode: Png) -> Result<Vec<u8>, Error> {
 
 /// Writes an image as PNG, naming the file in errors.
 pub fn write_png(path: &Path, img: &RgbaImage, mode: Png) -> Result<(), Error> {
-    let bytes = encode_png(img, mode).map_err(|e| match e {
-        Error::Config(m) => parse_error(path, m),
-        other => other,
-    })?;
+    let bytes = encode_png(img, mode).map_err(|e| Error::engine(path.display().to_string(), e))?;
     std::fs::write(path, bytes).map_err(|e| io_error(path, "", e))
 }
 

@@ -90,9 +90,95 @@ pub enum Error {
     /// A recogniser failed on the audio it was given.
     #[error("{0}")]
     Recognizer(String),
+    /// A model file that is there but cannot be loaded: `source` says why (a damaged file, a
+    /// checksum that does not match, a description that does not add up).
+    #[error("{message}: {source}")]
+    ModelLoad {
+        /// What was being loaded.
+        message: String,
+        /// Why it failed.
+        #[source]
+        source: BoxError,
+    },
+    /// An audio device that cannot be found, opened or kept running.
+    #[error("{message}{}", cause(source))]
+    Device {
+        /// Which device, and what was being done.
+        message: String,
+        /// The audio layer's own error, when there is one.
+        #[source]
+        source: Option<BoxError>,
+    },
+    /// An engine xsheet runs failed: a resampler, an image or video encoder, a speech engine, a
+    /// program it starts, a thread.
+    #[error("{message}{}", cause(source))]
+    Engine {
+        /// Which engine, and what was being done.
+        message: String,
+        /// The engine's own error, when there is one.
+        #[source]
+        source: Option<BoxError>,
+    },
+    /// A call out of turn: samples pushed after the input was finished, two threads pushing
+    /// at once.
+    #[error("{0}")]
+    State(String),
 }
 
+/// `": "` and the cause, when there is one. Like [`Error::Io`], the errors with a cause print
+/// it (so that a message alone says everything) and also give it as their `source()`;
+/// [`Error::report`] prints each cause once.
+fn cause(source: &Option<BoxError>) -> String {
+    source
+        .as_ref()
+        .map(|s| format!(": {s}"))
+        .unwrap_or_default()
+}
+
+/// Any error, as the cause of one of xsheet's.
+pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
 impl Error {
+    /// A device error: `message`, caused by `source`.
+    pub fn device(message: impl Into<String>, source: impl Into<BoxError>) -> Self {
+        Error::Device {
+            message: message.into(),
+            source: Some(source.into()),
+        }
+    }
+
+    /// An engine error: `message`, caused by `source`.
+    pub fn engine(message: impl Into<String>, source: impl Into<BoxError>) -> Self {
+        Error::Engine {
+            message: message.into(),
+            source: Some(source.into()),
+        }
+    }
+
+    /// An engine error with no cause but its message.
+    pub fn engine_message(message: impl Into<String>) -> Self {
+        Error::Engine {
+            message: message.into(),
+            source: None,
+        }
+    }
+
+    /// The error's message followed by each cause that it does not already contain, joined
+    /// by ": " (what `xsheet` prints).
+    pub fn report(e: &(dyn std::error::Error + 'static)) -> String {
+        let mut text = e.to_string();
+        let mut source = e.source();
+        while let Some(s) = source {
+            let part = s.to_string();
+            if !text.contains(&part) {
+                text.push_str(": ");
+                text.push_str(&part);
+            }
+            source = s.source();
+        }
+        text
+    }
+
     /// A parse error at a line.
     pub fn parse(line: usize, message: impl Into<String>) -> Self {
         Error::Parse {

@@ -334,11 +334,11 @@ impl CutReader for Json {
 }
 
 fn num(x: f64) -> Result<String, Error> {
-    serde_json::to_string(&x).map_err(|e| Error::Config(format!("cannot write time {x}: {e}")))
+    serde_json::to_string(&x).map_err(|e| Error::engine(format!("cannot write time {x}"), e))
 }
 
 fn string(s: &str) -> Result<String, Error> {
-    serde_json::to_string(s).map_err(|e| Error::Config(format!("cannot write \"{s}\": {e}")))
+    serde_json::to_string(s).map_err(|e| Error::engine(format!("cannot write \"{s}\""), e))
 }
 
 impl CutWriter for Json {

@@ -251,7 +251,7 @@ impl Resampler16k {
     /// how many were pushed.
     pub fn process(&mut self, input: &[f32], out: &mut Vec<f32>) -> Result<usize> {
         if self.finished {
-            return Err(Error::Config(
+            return Err(Error::State(
                 "resampler: process called after finish (call reset first)".into(),
             ));
         }
@@ -373,8 +373,8 @@ fn mix(frame: &[f32]) -> f32 {
     sum / frame.len() as f32
 }
 
-fn rubato_error(e: impl std::fmt::Display) -> Error {
-    Error::Config(format!("resampler: {e}"))
+fn rubato_error(e: impl std::error::Error + Send + Sync + 'static) -> Error {
+    Error::engine("resampler", e)
 }
 
 impl Engine {
@@ -394,7 +394,7 @@ impl Engine {
             || fft.output_frames_next() != chunk_out
             || delay * 2 != chunk_out
         {
-            return Err(Error::Config(format!(
+            return Err(Error::engine_message(format!(
                 "resampler: rubato chose chunks of {} in, {} out, delay {} for {rate} Hz (expected \
                  {chunk_in}, {chunk_out}, {})",
                 fft.input_frames_next(),

@@ -68,10 +68,13 @@ pub(crate) fn run(reader: SinkReader, mut resampler: Resampler16k, tx: Sender<Ms
         if shared.failed.load(Ordering::Acquire) {
             let e = match shared.failure.pop() {
                 Some(Failure::Device(e)) => {
-                    Error::Config(format!("audio input '{name}' failed: {e}; capture stopped"))
+                    Error::device(format!("audio input '{name}' failed (capture stopped)"), e)
                 }
                 Some(Failure::File(e)) => e,
-                None => Error::Config("audio capture stopped on an unknown error".into()),
+                None => Error::Device {
+                    message: "audio capture stopped on an unknown error".into(),
+                    source: None,
+                },
             };
             send(Msg::Failed(e));
             return;

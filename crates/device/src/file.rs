@@ -24,10 +24,10 @@ pub(crate) fn open(path: &Path) -> Result<PacedFile> {
             at: xsheet_core::Location::default().in_file(path),
             source,
         },
-        e => Error::Config(format!(
-            "{}: not a WAV file xsheet can read: {e}",
-            path.display()
-        )),
+        e => Error::Parse {
+            at: xsheet_core::Location::default().in_file(path),
+            message: format!("not a WAV file xsheet can read: {e}"),
+        },
     })?;
     let spec = reader.spec();
     let format = match (spec.sample_format, spec.bits_per_sample) {
@@ -37,10 +37,10 @@ pub(crate) fn open(path: &Path) -> Result<PacedFile> {
         (hound::SampleFormat::Int, 24) => "i24",
         (hound::SampleFormat::Int, 32) => "i32",
         (f, b) => {
-            return Err(Error::Config(format!(
-                "{}: {b}-bit {f:?} samples are not supported",
-                path.display()
-            )))
+            return Err(Error::Parse {
+                at: xsheet_core::Location::default().in_file(path),
+                message: format!("{b}-bit {f:?} samples are not supported"),
+            })
         }
     };
     Ok(PacedFile {
@@ -119,7 +119,10 @@ impl Pace {
         loop {
             buf.clear();
             for s in samples.by_ref().take(self.block) {
-                let s = s.map_err(|e| Error::Config(format!("reading the WAV file: {e}")))?;
+                let s = s.map_err(|e| Error::Parse {
+                    at: xsheet_core::Location::default(),
+                    message: format!("reading the WAV file: {e}"),
+                })?;
                 buf.push(map(s));
             }
             if buf.is_empty() {

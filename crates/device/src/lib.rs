@@ -241,8 +241,16 @@ impl std::fmt::Display for DeviceInfo {
     }
 }
 
-fn cpal_error(what: &str, e: impl std::fmt::Display) -> Error {
-    Error::Config(format!("{what}: {e}"))
+fn cpal_error(what: &str, e: impl Into<xsheet_core::error::BoxError>) -> Error {
+    Error::device(what, e)
+}
+
+/// A device error with nothing but its message.
+fn device_message(message: String) -> Error {
+    Error::Device {
+        message,
+        source: None,
+    }
 }
 
 /// The input devices of the default host, with their supported rates and sample formats.
@@ -316,7 +324,7 @@ pub(crate) fn find_device(
             Direction::Input => host.default_input_device(),
             Direction::Output => host.default_output_device(),
         };
-        return default.ok_or_else(|| Error::Config(format!("no default audio {word} device")));
+        return default.ok_or_else(|| device_message(format!("no default audio {word} device")));
     };
     let listing = |e| cpal_error(&format!("listing audio {word} devices"), e);
     let devices: Vec<cpal::Device> = match direction {
@@ -333,7 +341,7 @@ pub(crate) fn find_device(
         }
     }
     by_description.ok_or_else(|| {
-        Error::Config(format!(
+        device_message(format!(
             "no audio {word} device named '{name}' (`xsheet devices` lists them)"
         ))
     })
@@ -371,7 +379,7 @@ pub(crate) fn stream_config(
                 || wanted.channels.is_none()
                 || wanted.sample_format.is_none()
             {
-                return Err(cpal_error(&no_default(), e));
+                return Err(cpal_error(&no_default(), e.to_string()));
             }
             (
                 cpal::StreamConfig {
@@ -758,7 +766,7 @@ impl Capture {
                     );
                     self.outage = None;
                     self.ended = true;
-                    return Err(Error::Config(message));
+                    return Err(device_message(message));
                 }
                 outage.wait = (outage.wait * 2)
                     .min(policy.max_wait)

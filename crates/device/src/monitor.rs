@@ -28,7 +28,9 @@ use xsheet_core::{Error, Result};
 use xsheet_decode::{MAX_RATE, MIN_RATE, SAMPLE_RATE};
 
 use crate::sink::{Failure, Shared};
-use crate::{cpal_error, device_name, find_device, stream_config, Chunk, Direction, Wanted};
+use crate::{
+    cpal_error, device_message, device_name, find_device, stream_config, Chunk, Direction, Wanted,
+};
 
 /// How to open the monitor's output device. `None` fields take the device's default.
 #[derive(Debug, Clone, PartialEq)]
@@ -192,8 +194,8 @@ struct Upsampler {
     delay: usize,
 }
 
-fn rubato_error(e: impl std::fmt::Display) -> Error {
-    Error::Config(format!("monitor resampler: {e}"))
+fn rubato_error(e: impl std::error::Error + Send + Sync + 'static) -> Error {
+    Error::engine("monitor resampler", e)
 }
 
 fn gcd(mut a: u64, mut b: u64) -> u64 {
@@ -228,7 +230,7 @@ impl Upsampler {
         )
         .map_err(rubato_error)?;
         if fft.input_frames_next() != chunk_in || fft.output_frames_next() != chunk_out {
-            return Err(Error::Config(format!(
+            return Err(Error::engine_message(format!(
                 "monitor resampler: rubato chose chunks of {} in, {} out for {rate} Hz \
                  (expected {chunk_in}, {chunk_out})",
                 fft.input_frames_next(),
@@ -440,7 +442,7 @@ impl Monitor {
                 None => "stopped".into(),
             };
             // Keep it failed for later calls.
-            return Err(Error::Config(format!(
+            return Err(device_message(format!(
                 "audio output '{}' failed: {why}; monitor stopped",
                 self.info.name
             )));

@@ -44,13 +44,13 @@ impl Pusher {
             Ok(s) => s,
             Err(TryLockError::Poisoned(p)) => p.into_inner(),
             Err(TryLockError::WouldBlock) => {
-                return Err(Error::Config(
+                return Err(Error::State(
                     "two threads pushed samples at once: push from one thread at a time".into(),
                 ))
             }
         };
         if self.shared.ended.load(Ordering::Acquire) || self.shared.stop.load(Ordering::Acquire) {
-            return Err(Error::Config(
+            return Err(Error::State(
                 "samples pushed after the input was finished or stopped".into(),
             ));
         }

@@ -298,7 +298,7 @@ impl Scores {
         table.write_all(self.table().as_bytes())?;
         if let Some(out) = json {
             let text = serde_json::to_string_pretty(&self.to_json())
-                .map_err(|e| Error::Config(format!("cannot write the JSON report: {e}")))?;
+                .map_err(|e| Error::engine("cannot write the JSON report", e))?;
             out.write_all(text.as_bytes())?;
             out.write_all(b"\n")?;
         }

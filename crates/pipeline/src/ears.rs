@@ -186,7 +186,10 @@ impl Ears {
         let mut out = None;
         self.cuts_of_files(std::slice::from_ref(&job), |_, r| out = Some(r));
         out.unwrap_or_else(|| FileCuts {
-            cuts: Err(Error::Config(format!("{}: no result", audio.display()))),
+            cuts: Err(Error::engine_message(format!(
+                "{}: no result",
+                audio.display()
+            ))),
             warnings: Vec::new(),
         })
     }

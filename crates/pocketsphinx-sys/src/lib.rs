@@ -51,7 +51,7 @@ impl Model {
             &model.phone_lm,
         ] {
             if !path.exists() {
-                return Err(Error::Config(format!(
+                return Err(Error::Model(format!(
                     "the PocketSphinx model is not installed: {} is missing (Debian: apt-get install pocketsphinx-en-us; or set XSHEET_SPHINX_MODEL)",
                     path.display()
                 )));
@@ -145,9 +145,9 @@ impl Decoder {
             ps
         };
         let ps = NonNull::new(ps).ok_or_else(|| {
-            Error::Config(
-                "PocketSphinx could not start (is the model complete? run with -logfn /dev/stderr to see why)"
-                    .into(),
+            Error::engine_message(
+                "PocketSphinx could not start (is the model complete? run with -logfn \
+                 /dev/stderr to see why)",
             )
         })?;
         Ok(Decoder {
@@ -159,7 +159,7 @@ impl Decoder {
 
     fn check(&self, rc: i32, what: impl FnOnce() -> String) -> Result<(), Error> {
         if rc < 0 {
-            Err(Error::Config(format!("PocketSphinx: {}", what())))
+            Err(Error::engine_message(format!("PocketSphinx: {}", what())))
         } else {
             Ok(())
         }

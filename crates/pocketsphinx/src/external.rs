@@ -59,9 +59,9 @@ impl PhonemeSource for External {
             .args(&args)
             .stdin(Stdio::null())
             .output()
-            .map_err(|e| Error::Config(format!("cannot run '{}': {e}", self.program)))?;
+            .map_err(|e| Error::engine(format!("cannot run '{}'", self.program), e))?;
         if !out.status.success() {
-            return Err(Error::Config(format!(
+            return Err(Error::engine_message(format!(
                 "'{}' failed ({}): {}",
                 self.program,
                 out.status,

@@ -17,12 +17,12 @@ pub fn espeak(word: &str) -> Result<Vec<Phone>, Error> {
         .arg(word)
         .output()
         .map_err(|e| {
-            Error::Config(format!(
+            Error::engine_message(format!(
                 "'{word}' is not in the dictionary, and eSpeak NG (espeak-ng) could not be run for its pronunciation: {e} (Debian: apt-get install espeak-ng)"
             ))
         })?;
     if !out.status.success() {
-        return Err(Error::Config(format!(
+        return Err(Error::engine_message(format!(
             "espeak-ng failed on '{word}': {}",
             String::from_utf8_lossy(&out.stderr).trim()
         )));
@@ -30,7 +30,7 @@ pub fn espeak(word: &str) -> Result<Vec<Phone>, Error> {
     let text = String::from_utf8_lossy(&out.stdout);
     let phones: Vec<Phone> = transcribe(Alphabet::Espeak, &text)
         .map_err(|e| {
-            Error::Config(format!(
+            Error::engine_message(format!(
                 "'{word}' is not in the dictionary, and eSpeak NG's pronunciation of it ({}) \
                  could not be read: {e}",
                 text.split_whitespace().collect::<Vec<_>>().join(" ")
@@ -40,7 +40,7 @@ pub fn espeak(word: &str) -> Result<Vec<Phone>, Error> {
         .flatten()
         .collect();
     if phones.is_empty() {
-        return Err(Error::Config(format!(
+        return Err(Error::engine_message(format!(
             "espeak-ng gave no phones for '{word}'"
         )));
     }

@@ -58,23 +58,33 @@ create_exception!(
 );
 create_exception!(
     xsheet,
+    DeviceError,
+    Error,
+    "An audio device that cannot be found, opened or kept running (the message names it)."
+);
+create_exception!(
+    xsheet,
+    EngineError,
+    Error,
+    "An engine xsheet runs failed: a resampler, an encoder, a speech engine, a program."
+);
+create_exception!(
+    xsheet,
+    StateError,
+    Error,
+    "A call out of turn: samples pushed after the input was finished, say."
+);
+create_exception!(
+    xsheet,
     InternalError,
     Error,
     "A bug in xsheet (a Rust panic caught at the boundary): the interpreter goes on."
 );
 
-/// The message the CLI prints for this error (`{:#}` of anyhow: the error, then each source
-/// not already part of it).
+/// The message the CLI prints for this error: the error, then each source not already part
+/// of it.
 pub fn message(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut text = e.to_string();
-    let mut source = e.source();
-    while let Some(s) = source {
-        let part = s.to_string();
-        text.push_str(": ");
-        text.push_str(&part);
-        source = s.source();
-    }
-    text
+    xsheet::core::Error::report(e)
 }
 
 /// The Python exception for an xsheet error.
@@ -87,7 +97,10 @@ pub fn to_py(e: xsheet::core::Error) -> PyErr {
         E::UnknownPhone { .. } => UnknownPhoneError::new_err(text),
         E::InvalidCuts { .. } => InvalidCutsError::new_err(text),
         E::Config(_) => ConfigError::new_err(text),
-        E::Model(_) => ModelError::new_err(text),
+        E::Model(_) | E::ModelLoad { .. } => ModelError::new_err(text),
+        E::Device { .. } => DeviceError::new_err(text),
+        E::Engine { .. } => EngineError::new_err(text),
+        E::State(_) => StateError::new_err(text),
         E::Recognizer(_) => RecognizerError::new_err(text),
         _ => Error::new_err(text),
     }
@@ -172,6 +185,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("ModelError", py.get_type::<ModelError>())?;
     m.add("RecognizerError", py.get_type::<RecognizerError>())?;
+    m.add("DeviceError", py.get_type::<DeviceError>())?;
+    m.add("EngineError", py.get_type::<EngineError>())?;
+    m.add("StateError", py.get_type::<StateError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
     Ok(())
 }

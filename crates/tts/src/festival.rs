@@ -74,9 +74,9 @@ impl Festival {
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
-            .map_err(|e| Error::Recognizer(format!("cannot run festival: {e}")))?;
+            .map_err(|e| Error::engine_message(format!("cannot run festival: {e}")))?;
         let (Some(stdin), Some(stdout)) = (child.stdin.take(), child.stdout.take()) else {
-            return Err(Error::Recognizer("festival: no pipes".to_string()));
+            return Err(Error::engine_message("festival: no pipes".to_string()));
         };
         // What it prints is not read (a pipe's output is block-buffered, so it cannot mark the
         // end of a sentence), only drained, so that it never blocks on a full pipe.
@@ -97,7 +97,7 @@ impl Festival {
         }
         let result = match self.process.as_mut() {
             Some(p) => talk(p, scheme, done),
-            None => Err(Error::Recognizer("festival did not start".to_string())),
+            None => Err(Error::engine_message("festival did not start".to_string())),
         };
         if result.is_err() {
             // Whatever state it is in, the next sentence gets a new process.
@@ -114,14 +114,16 @@ fn talk(p: &mut Running, scheme: &str, done: &Path) -> Result<(), Error> {
         writeln!(p.stdin, "(let ((fd (fopen {marker} \"w\"))) (fclose fd))")?;
         p.stdin.flush()
     };
-    write().map_err(|e| Error::Recognizer(format!("festival: {e}")))?;
+    write().map_err(|e| Error::engine_message(format!("festival: {e}")))?;
     let started = Instant::now();
     while !done.exists() {
         if let Ok(Some(status)) = p.child.try_wait() {
-            return Err(Error::Recognizer(format!("festival stopped ({status})")));
+            return Err(Error::engine_message(format!(
+                "festival stopped ({status})"
+            )));
         }
         if started.elapsed() > LIMIT {
-            return Err(Error::Recognizer(format!(
+            return Err(Error::engine_message(format!(
                 "festival did not answer within {} s, and was stopped",
                 LIMIT.as_secs()
             )));
@@ -208,12 +210,12 @@ impl Engine for Festival {
         };
         if !installed_voices().iter().any(|(n, _, _)| n == name) {
             let package = KNOWN.iter().find(|k| k.0 == *name).map_or("", |k| k.1);
-            return Err(Error::Config(format!(
+            return Err(Error::Model(format!(
                 "Festival's voice {name} is not installed (Debian: apt-get install {package})"
             )));
         }
         let dir = tempfile::tempdir()
-            .map_err(|e| Error::Recognizer(format!("festival: no temporary folder: {e}")))?;
+            .map_err(|e| Error::engine_message(format!("festival: no temporary folder: {e}")))?;
         let path = |f: &str| scheme_string(&dir.path().join(f).to_string_lossy());
         let mut scheme = String::new();
         let current = self.process.as_ref().and_then(|p| p.voice.clone());
@@ -231,8 +233,9 @@ impl Engine for Festival {
         if let Some(p) = self.process.as_mut() {
             p.voice = Some((*name).to_string());
         }
-        let wav = std::fs::read(dir.path().join("s.wav"))
-            .map_err(|e| Error::Recognizer(format!("festival made no wave for {plain:?}: {e}")))?;
+        let wav = std::fs::read(dir.path().join("s.wav")).map_err(|e| {
+            Error::engine_message(format!("festival made no wave for {plain:?}: {e}"))
+        })?;
         let (samples, mut warnings) = crate::wav_to_16k(wav, "festival's wave")?;
         let mut cuts = read_segs(dir.path())?;
         crate::tag_words(&mut cuts, text, &mut warnings)?;

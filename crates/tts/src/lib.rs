@@ -80,7 +80,7 @@ impl Speech {
     /// The wave as a 16-bit mono WAV file.
     pub fn wav_bytes(&self) -> Result<Vec<u8>, Error> {
         xsheet_decode::encode_wav_16bit(&self.samples, self.rate)
-            .map_err(|e| Error::Config(format!("cannot write the speech as WAV: {e}")))
+            .map_err(|e| Error::engine("cannot write the speech as WAV", e))
     }
 
     /// Length in seconds.
@@ -181,7 +181,9 @@ impl Aligner {
             self.made = Some(make()?);
         }
         let Some(aligner) = self.made.as_mut() else {
-            return Err(Error::Recognizer("the aligner did not load".to_string()));
+            return Err(Error::engine_message(
+                "the aligner did not load".to_string(),
+            ));
         };
         aligner.cuts(
             Audio {

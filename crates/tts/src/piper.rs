@@ -102,13 +102,13 @@ impl Piper {
     pub fn in_dir(dir: PathBuf) -> Result<Piper, Error> {
         let espeak = program::find("espeak-ng", "espeak-ng")?;
         if installed(&dir).is_empty() {
-            return Err(Error::Config(format!(
+            return Err(Error::Model(format!(
                 "no Piper voice is installed in {} ({INSTALL})",
                 dir.display()
             )));
         }
         if !dir.join("venv/bin/python").is_file() {
-            return Err(Error::Config(format!(
+            return Err(Error::Model(format!(
                 "Piper's runtime (onnxruntime) is not installed in {} ({INSTALL})",
                 dir.join("venv").display()
             )));
@@ -162,7 +162,7 @@ impl Piper {
         }
         self.runner
             .as_mut()
-            .ok_or_else(|| Error::Recognizer("piper did not start".to_string()))
+            .ok_or_else(|| Error::engine_message("piper did not start".to_string()))
     }
 
     /// Speaks `text` as [`Engine::speak`] does, and gives each sentence's durations too.
@@ -199,7 +199,7 @@ impl Piper {
                 }
             };
             if frames.len() != sentence.ids.len() {
-                return Err(Error::Recognizer(format!(
+                return Err(Error::engine_message(format!(
                     "piper gave {} durations for {} phoneme ids",
                     frames.len(),
                     sentence.ids.len()
@@ -207,7 +207,7 @@ impl Piper {
             }
             let total: u64 = frames.iter().map(|&f| u64::from(f) * u64::from(HOP)).sum();
             if total != wave.len() as u64 {
-                return Err(Error::Recognizer(format!(
+                return Err(Error::engine_message(format!(
                     "piper's durations add up to {total} samples, its audio has {}",
                     wave.len()
                 )));

@@ -17,7 +17,7 @@ pub fn find(program: &str, package: &str) -> Result<PathBuf, Error> {
             return Ok(candidate);
         }
     }
-    Err(Error::Config(format!(
+    Err(Error::Model(format!(
         "{program} is not installed (Debian: apt-get install {package}; tools/setup installs it)"
     )))
 }
@@ -36,7 +36,7 @@ pub fn output(
         .stderr(Stdio::piped());
     let mut child = command
         .spawn()
-        .map_err(|e| Error::Recognizer(format!("cannot run {what}: {e}")))?;
+        .map_err(|e| Error::engine_message(format!("cannot run {what}: {e}")))?;
     if let Some(mut stdin) = child.stdin.take() {
         use std::io::Write;
         let input = input.to_vec();
@@ -73,19 +73,19 @@ fn read_all(child: &mut Child, what: &str, limit: Duration) -> Result<Vec<u8>, E
             Ok(None) if started.elapsed() > limit => {
                 let _ = child.kill();
                 let _ = child.wait();
-                return Err(Error::Recognizer(format!(
+                return Err(Error::engine_message(format!(
                     "{what} did not finish within {} s, and was stopped",
                     limit.as_secs()
                 )));
             }
             Ok(None) => std::thread::sleep(Duration::from_millis(5)),
-            Err(e) => return Err(Error::Recognizer(format!("{what}: {e}"))),
+            Err(e) => return Err(Error::engine_message(format!("{what}: {e}"))),
         }
     };
     let out = out.join().unwrap_or_default();
     let err = err.join().unwrap_or_default();
     if !status.success() {
-        return Err(Error::Recognizer(format!(
+        return Err(Error::engine_message(format!(
             "{what} failed ({status}): {}",
             String::from_utf8_lossy(&err).trim()
         )));

@@ -54,7 +54,12 @@ impl From<Error> for xsheet_core::Error {
         match e {
             Error::Io { path, source } => xsheet_core::Error::from(source).in_file(path),
             Error::Whisper(_) => xsheet_core::Error::Recognizer(e.to_string()),
-            other => xsheet_core::Error::Model(other.to_string()),
+            // Not installed: the message says how to install it.
+            Error::Missing(m) => xsheet_core::Error::Model(m),
+            other => xsheet_core::Error::ModelLoad {
+                message: "the Whisper model cannot be loaded".into(),
+                source: Box::new(other),
+            },
         }
     }
 }

@@ -74,7 +74,7 @@ pub fn sync_frames(wavs: &[PathBuf]) -> Result<(Vec<Vec<Frame>>, Vec<String>), E
         })
         .collect();
     let mut out: Vec<Result<Vec<Frame>, Error>> = (0..wavs.len())
-        .map(|_| Err(Error::Config("no result".into())))
+        .map(|_| Err(Error::engine_message("no result")))
         .collect();
     syncer.sync_files(&jobs, |i, r, _| out[i] = r.map(|s| s.animation.frames));
     let frames = out

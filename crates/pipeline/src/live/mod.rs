@@ -27,6 +27,8 @@
 //! audio is late (a stalled device, a recogniser behind) by more than one frame, the frame
 //! goes out on the newest audio's time plus the wall time since it was captured, less that
 //! frame of grace, so no frame leaves later than `D` plus one frame plus one capture chunk.
+//! Once a file has ended no audio can be late: the frames of its last D go out on the wall
+//! clock from its last audio, with no grace.
 //! For pushed samples there is no backstop: a caller pushing in real time gets real-time
 //! frames, one pushing a file at once gets the frames as fast as the recogniser goes, the
 //! same every time; once the input is finished the last frames (the last D of audio) go out

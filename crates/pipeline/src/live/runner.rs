@@ -225,7 +225,9 @@ impl Runner {
             let now = if self.stopping() || self.params.audio_clock {
                 f64::from(total - 1) / self.params.fps + self.params.delay
             } else {
-                self.now()
+                // No audio is coming to be late: the wall clock from the last audio, no grace.
+                self.heard_end as f64 / xsheet_core::audio::SAMPLE_RATE_F64
+                    + self.last_at.elapsed().as_secs_f64()
             };
             due.clear();
             self.stream.emit_due(now, &mut |f, how| {

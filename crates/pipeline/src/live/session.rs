@@ -189,8 +189,8 @@ impl Session {
             }
             Err(_) => {
                 let _ = thread.join();
-                return Err(Error::Config(
-                    "the live session's thread ended before its input opened".into(),
+                return Err(Error::engine_message(
+                    "the live session's thread ended before its input opened",
                 ));
             }
         };
@@ -253,7 +253,7 @@ impl Session {
     /// dropped and counted as overruns ([`LiveOptions::queue_seconds`]).
     pub fn push(&self, samples: &[f32], rate: u32) -> Result<(), Error> {
         let Some(p) = &self.pusher else {
-            return Err(Error::Config(format!(
+            return Err(Error::State(format!(
                 "samples pushed to a session reading {}: only a LiveSource::Pushed session takes them",
                 self.info.name
             )));
@@ -303,7 +303,7 @@ impl Session {
             Err(RecvTimeoutError::Disconnected) => {
                 self.done = Some((
                     LiveStats::default(),
-                    Some(Error::Config("the live session's thread stopped".into())),
+                    Some(Error::engine_message("the live session's thread stopped")),
                 ));
                 return self.next_frame(timeout);
             }
@@ -334,14 +334,14 @@ impl Session {
                 Err(_) => {
                     self.done = Some((
                         LiveStats::default(),
-                        Some(Error::Config("the live session's thread stopped".into())),
+                        Some(Error::engine_message("the live session's thread stopped")),
                     ))
                 }
             }
         }
         if let Some(t) = self.thread.take() {
             if t.join().is_err() {
-                return Err(Error::Config("the live session's thread panicked".into()));
+                return Err(Error::engine_message("the live session's thread panicked"));
             }
         }
         let (mut stats, error) = self.done.take().unwrap_or_default();

@@ -31,6 +31,15 @@ class ModelError(Error):
 class RecognizerError(Error):
     """A recogniser failed on the audio it was given (or found no speech in it)."""
 
+class DeviceError(Error):
+    """An audio device that cannot be found, opened or kept running (the message names it)."""
+
+class EngineError(Error):
+    """An engine xsheet runs failed: a resampler, an encoder, a speech engine, a program."""
+
+class StateError(Error):
+    """A call out of turn: samples pushed after the input was finished, say."""
+
 class InternalError(Error):
     """A bug in xsheet (a Rust panic caught at the boundary): the interpreter goes on."""
 

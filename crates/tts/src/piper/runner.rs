@@ -116,11 +116,11 @@ impl Runner {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| Error::Recognizer(format!("cannot run {}: {e}", python.display())))?;
+            .map_err(|e| Error::engine_message(format!("cannot run {}: {e}", python.display())))?;
         let (Some(stdin), Some(stdout), Some(mut stderr)) =
             (child.stdin.take(), child.stdout.take(), child.stderr.take())
         else {
-            return Err(Error::Recognizer("piper: no pipes".to_string()));
+            return Err(Error::engine_message("piper: no pipes".to_string()));
         };
         // Its standard error is kept (the end of it) for the message when it fails.
         let said = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
@@ -151,7 +151,7 @@ impl Runner {
         };
         let ready = runner.answer(START_LIMIT, "loading the voice")?;
         if ready.json["ready"].as_bool() != Some(true) {
-            return Err(Error::Recognizer(format!(
+            return Err(Error::engine_message(format!(
                 "piper's runner did not say it was ready: {}",
                 ready.json
             )));
@@ -169,11 +169,11 @@ impl Runner {
     fn answer(&mut self, limit: Duration, what: &str) -> Result<Answer, Error> {
         match self.answers.recv_timeout(limit) {
             Ok(Ok(a)) => Ok(a),
-            Ok(Err(e)) => Err(Error::Recognizer(format!(
+            Ok(Err(e)) => Err(Error::engine_message(format!(
                 "piper, {what}: {e} {}",
                 self.said()
             ))),
-            Err(RecvTimeoutError::Timeout) => Err(Error::Recognizer(format!(
+            Err(RecvTimeoutError::Timeout) => Err(Error::engine_message(format!(
                 "piper did not finish {what} within {} s, and was stopped",
                 limit.as_secs()
             ))),
@@ -186,7 +186,7 @@ impl Runner {
                     .ok()
                     .flatten()
                     .map_or("it stopped".to_string(), |s| format!("it stopped ({s})"));
-                Err(Error::Recognizer(format!(
+                Err(Error::engine_message(format!(
                     "piper, {what}: {status}: {}",
                     self.said()
                 )))
@@ -203,10 +203,10 @@ impl Runner {
         });
         writeln!(self.stdin, "{request}")
             .and_then(|()| self.stdin.flush())
-            .map_err(|e| Error::Recognizer(format!("piper: {e} {}", self.said())))?;
+            .map_err(|e| Error::engine_message(format!("piper: {e} {}", self.said())))?;
         let answer = self.answer(LIMIT, "a sentence")?;
         if answer.json["ok"].as_bool() != Some(true) {
-            return Err(Error::Recognizer(format!(
+            return Err(Error::engine_message(format!(
                 "piper failed on a sentence: {}",
                 answer.json["error"].as_str().unwrap_or("(no reason given)")
             )));
@@ -217,7 +217,7 @@ impl Runner {
                 .collect()
         });
         let Some(frames) = frames else {
-            return Err(Error::Recognizer(
+            return Err(Error::engine_message(
                 "piper gave no durations for a sentence".to_string(),
             ));
         };

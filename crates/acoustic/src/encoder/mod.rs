@@ -23,8 +23,11 @@ use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
 
 use crate::gemm::{self, Packed};
+use stem::Stem;
 use xsheet_whisper_model::ggml::GgmlModel;
 use xsheet_whisper_model::Error;
+
+mod stem;
 
 /// Whisper's sample rate: xsheet's one rate.
 pub use xsheet_core::audio::SAMPLE_RATE;
@@ -240,12 +243,8 @@ pub struct Encoder {
     n_head: usize,
     n_mels: usize,
     max_frames: usize,
-    /// [3 n_mels][n_state], rows in (tap, mel) order.
-    conv1: Packed,
-    conv1_bias: Vec<f32>,
-    /// [3 n_state][n_state].
-    conv2: Packed,
-    conv2_bias: Vec<f32>,
+    /// The two convolutions.
+    stem: Stem,
     /// [n_audio_ctx][n_state].
     positions: Vec<f32>,
     /// The first blocks of the model (all of them, unless fewer were asked for at load).
@@ -255,9 +254,6 @@ pub struct Encoder {
     ln_post: Norm,
     filters: Vec<f32>,
     // Scratch, for the largest window.
-    col1: Vec<f32>,
-    h1: Vec<f32>,
-    col2: Vec<f32>,
     x: Vec<f32>,
     normed: Vec<f32>,
     qkv: Vec<f32>,
@@ -414,18 +410,24 @@ impl Encoder {
             n_head: heads,
             n_mels: mels,
             max_frames,
-            conv1: conv("encoder.conv1.weight", mels)?,
-            conv1_bias: get("encoder.conv1.bias", &[n])?,
-            conv2: conv("encoder.conv2.weight", n)?,
-            conv2_bias: get("encoder.conv2.bias", &[n])?,
+            stem: Stem::new(
+                (
+                    conv("encoder.conv1.weight", mels)?,
+                    get("encoder.conv1.bias", &[n])?,
+                ),
+                (
+                    conv("encoder.conv2.weight", n)?,
+                    get("encoder.conv2.bias", &[n])?,
+                ),
+                mels,
+                n,
+                max_frames,
+            ),
             positions: get("encoder.positional_embedding", &[hp.n_audio_ctx, n])?,
             blocks,
             model_layers: hp.n_audio_layer,
             ln_post: norm("encoder.ln_post")?,
             filters: model.filters.clone(),
-            col1: vec![0.0; max_frames * 3 * mels],
-            h1: vec![0.0; max_frames * n],
-            col2: vec![0.0; t * 3 * n],
             x: vec![0.0; t * n],
             normed: vec![0.0; t * n],
             qkv: vec![0.0; t * 3 * n],
@@ -497,37 +499,11 @@ impl Encoder {
                 keep.start, keep.end
             )));
         }
-        // conv1 (k3, pad 1) as one product: row i of col1 is frames i-1, i, i+1.
-        let col1 = &mut self.col1[..w * 3 * m];
-        col1.fill(0.0);
-        for i in 0..w {
-            for k in 0..3 {
-                if (1..=w).contains(&(i + k)) {
-                    let src = i + k - 1;
-                    col1[(i * 3 + k) * m..(i * 3 + k + 1) * m]
-                        .copy_from_slice(&mel[src * m..(src + 1) * m]);
-                }
-            }
-        }
-        let h1 = &mut self.h1[..w * n];
-        gemm::affine(col1, &self.conv1, &self.conv1_bias, h1);
-        h1.iter_mut().for_each(|v| *v = gelu(*v));
-        // conv2 (k3, stride 2, pad 1): output j reads frames 2j-1, 2j, 2j+1.
-        let col2 = &mut self.col2[..t * 3 * n];
-        col2.fill(0.0);
-        for j in 0..t {
-            for k in 0..3 {
-                if (1..=w).contains(&(2 * j + k)) {
-                    let src = 2 * j + k - 1;
-                    col2[(j * 3 + k) * n..(j * 3 + k + 1) * n]
-                        .copy_from_slice(&h1[src * n..(src + 1) * n]);
-                }
-            }
-        }
+        // conv1 and conv2, each with its GELU; then the positions.
+        let stem = self.stem.run(mel, w);
         let x = &mut self.x[..t * n];
-        gemm::affine(col2, &self.conv2, &self.conv2_bias, x);
-        for (v, p) in x.iter_mut().zip(&self.positions) {
-            *v = gelu(*v) + p;
+        for ((v, s), p) in x.iter_mut().zip(stem).zip(&self.positions) {
+            *v = s + p;
         }
 
         let d = n / self.n_head;
