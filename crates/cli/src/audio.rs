@@ -77,16 +77,26 @@ pub enum ProgressMode {
 }
 
 impl SourceArgs {
+    /// The transcript given, checked here (its tags, that it has words) so that what is wrong
+    /// with it is named as the transcript's, not as the audio's.
     fn transcript(&self) -> Result<Option<String>> {
-        if let Some(t) = &self.transcript {
-            return Ok(Some(t.clone()));
+        let (text, origin) = if let Some(t) = &self.transcript {
+            (t.clone(), "--transcript".to_string())
+        } else if let Some(path) = &self.text {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read the transcript {}", path.display()))?;
+            (text, path.display().to_string())
+        } else {
+            return Ok(None);
+        };
+        let script =
+            xsheet::cuts::transcript::parse_transcript(&text).map_err(|e| e.in_file(&origin))?;
+        if script.is_empty() {
+            bail!(
+                "{origin}: the transcript has no words (leave it out to hear the audio without one)"
+            );
         }
-        match &self.text {
-            Some(path) => Ok(Some(std::fs::read_to_string(path).with_context(|| {
-                format!("cannot read the transcript {}", path.display())
-            })?)),
-            None => Ok(None),
-        }
+        Ok(Some(text))
     }
 }
 

@@ -429,3 +429,41 @@ fn live_streams_a_file_at_a_fixed_delay() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a WAV"));
 }
+
+/// What is wrong with a transcript is named as the transcript's (the option, or its file and
+/// line), not as the audio's; an empty one is refused, not taken as no transcript; and a file
+/// that does not exist is named as itself, once.
+#[test]
+fn a_bad_transcript_is_named_as_the_transcripts() {
+    let wav = fixture("movie.wav");
+    let stderr = |args: &[&str]| {
+        let out = xsheet(args);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let e = stderr(&["cuts", &wav, "--transcript", "hello <happy> world"]);
+    assert!(
+        e.contains("--transcript:1: unknown emotion tag <happy>"),
+        "{e}"
+    );
+    assert!(!e.contains("movie.wav:1"), "{e}");
+
+    let dir = tempfile::tempdir().expect("temp dir");
+    let text = dir.path().join("line.txt");
+    std::fs::write(&text, "hello\n<happy> world\n").expect("write the transcript");
+    let text = text.display().to_string();
+    let e = stderr(&["cuts", &wav, "--text", &text]);
+    assert!(
+        e.contains(&format!("{text}:2: unknown emotion tag <happy>")),
+        "{e}"
+    );
+
+    let e = stderr(&["cuts", &wav, "--transcript", ""]);
+    assert!(
+        e.contains("--transcript: the transcript has no words"),
+        "{e}"
+    );
+
+    let e = stderr(&["cuts", "/no/such/take.wav"]);
+    assert_eq!(e.matches("No such file").count(), 1, "{e}");
+}
