@@ -108,6 +108,15 @@ fn done() {
 
 static OUTPUTS: OnceLock<Outputs> = OnceLock::new();
 
+/// The three readers, on one set of our outputs: cargo-nextest runs each test in a process of
+/// its own, where three tests would each write every output again.
+#[test]
+fn every_reader_reads_our_outputs() {
+    openfacefx_reads_every_format();
+    blender_lipsync_importer_reads_our_dat();
+    vegas_script_reads_our_xml();
+}
+
 fn outputs() -> &'static Outputs {
     OUTPUTS.get_or_init(write_outputs)
 }
@@ -204,7 +213,6 @@ fn write_outputs() -> Outputs {
     }
 }
 
-#[test]
 fn openfacefx_reads_every_format() {
     let python = python();
     if !python.exists() {
@@ -318,7 +326,6 @@ fn openfacefx_reads_every_format() {
     done();
 }
 
-#[test]
 fn blender_lipsync_importer_reads_our_dat() {
     if !have("blender", "--version") {
         eprintln!("SKIPPED: blender is not installed (apt-get install blender; tools/setup does)");
@@ -392,7 +399,6 @@ fn blender_lipsync_importer_reads_our_dat() {
     done();
 }
 
-#[test]
 fn vegas_script_reads_our_xml() {
     if !have("mcs", "--version") || !have("mono", "--version") {
         eprintln!("SKIPPED: mcs or mono is not installed (apt-get install mono-mcs libmono-system-windows-forms4.0-cil libmono-system-design4.0-cil libgdiplus; tools/setup does)");

@@ -93,7 +93,14 @@ def test_a_panic_becomes_an_exception_and_the_interpreter_goes_on():
 
 
 def test_the_error_family():
-    for name in ["IoError", "ParseError", "InvalidCutsError", "ConfigError", "ModelError", "RecognizerError", "InternalError"]:
+    names = ["IoError", "ParseError", "InvalidCutsError", "ConfigError", "ModelError", "RecognizerError"]
+    for name in names + ["DeviceError", "EngineError", "StateError", "InternalError"]:
         assert issubclass(getattr(xsheet, name), xsheet.Error)
     assert issubclass(xsheet.UnknownPhoneError, xsheet.ParseError)
     assert xsheet.Error.__module__ == "xsheet"
+
+
+def test_a_missing_file_names_its_cause_once():
+    with pytest.raises(xsheet.IoError) as e:
+        xsheet.duration("/no/such/take.wav")
+    assert str(e.value).count("No such file") == 1, str(e.value)
