@@ -46,20 +46,7 @@ impl Packed {
     /// Packs `w` (`depth × n`, row-major; missing values read as zero), as q8_0 blocks where
     /// every value is exactly one (see the module).
     pub fn new(w: &[f32], depth: usize, n: usize) -> Packed {
-        let np = n.div_ceil(COLS);
-        let mut panels = vec![0.0; np * depth * COLS];
-        for p in 0..np {
-            for k in 0..depth {
-                for c in 0..COLS {
-                    let j = p * COLS + c;
-                    if j < n {
-                        if let Some(v) = w.get(k * n + j) {
-                            panels[(p * depth + k) * COLS + c] = *v;
-                        }
-                    }
-                }
-            }
-        }
+        let panels = panels_of(w, depth, n);
         let panels = match quantized(&panels, depth) {
             Some((q, scales)) => Panels::Q8 { q, scales },
             None => Panels::F32(panels),
@@ -72,6 +59,25 @@ impl Packed {
     fn is_q8(&self) -> bool {
         matches!(self.panels, Panels::Q8 { .. })
     }
+}
+
+/// `w` in panels of 16 columns, as f32.
+fn panels_of(w: &[f32], depth: usize, n: usize) -> Vec<f32> {
+    let np = n.div_ceil(COLS);
+    let mut panels = vec![0.0; np * depth * COLS];
+    for p in 0..np {
+        for k in 0..depth {
+            for c in 0..COLS {
+                let j = p * COLS + c;
+                if j < n {
+                    if let Some(v) = w.get(k * n + j) {
+                        panels[(p * depth + k) * COLS + c] = *v;
+                    }
+                }
+            }
+        }
+    }
+    panels
 }
 
 /// The panels as q8_0, if every block of 32 depths of a column is exactly a scale times
@@ -413,17 +419,11 @@ mod tests {
             })
             .collect();
         let q8 = Packed::new(&w, depth, n);
+        // The same weights as given, packed as f32 without looking for q8_0.
         let f32_kept = Packed {
-            panels: match Packed::new(&w, depth, n).panels {
-                Panels::Q8 { q, scales } => Panels::F32(
-                    q.iter()
-                        .enumerate()
-                        .map(|(i, q)| scales[i / (QK * COLS) * COLS + i % COLS] * f32::from(*q))
-                        .collect(),
-                ),
-                other => other,
-            },
-            ..q8.clone()
+            depth,
+            n,
+            panels: Panels::F32(panels_of(&w, depth, n)),
         };
         assert!(q8.is_q8(), "values a scale times integers are kept as q8_0");
         assert!(!f32_kept.is_q8());

@@ -284,16 +284,7 @@ fn main() -> ExitCode {
                 return ExitCode::SUCCESS;
             }
             // Each cause once: an error that prints its cause is not followed by it again.
-            let mut text = String::new();
-            for part in e.chain().map(ToString::to_string) {
-                if text.is_empty() {
-                    text = part;
-                } else if !text.contains(&part) {
-                    text.push_str(": ");
-                    text.push_str(&part);
-                }
-            }
-            eprintln!("xsheet: error: {text}");
+            eprintln!("xsheet: error: {}", xsheet::core::Error::report(e.as_ref()));
             ExitCode::FAILURE
         }
     }

@@ -202,7 +202,10 @@ pub(crate) struct Wanted {
 /// with no default configuration still opens when everything is asked for; `no_default` names
 /// it otherwise.
 pub(crate) fn stream_config(
-    default: std::result::Result<cpal::SupportedStreamConfig, impl std::fmt::Display>,
+    default: std::result::Result<
+        cpal::SupportedStreamConfig,
+        impl std::error::Error + Send + Sync + 'static,
+    >,
     wanted: Wanted,
     no_default: impl FnOnce() -> String,
 ) -> Result<(cpal::StreamConfig, SampleFormat)> {
@@ -213,7 +216,7 @@ pub(crate) fn stream_config(
                 || wanted.channels.is_none()
                 || wanted.sample_format.is_none()
             {
-                return Err(cpal_error(&no_default(), e.to_string()));
+                return Err(cpal_error(&no_default(), e));
             }
             (
                 cpal::StreamConfig {
